@@ -1,0 +1,136 @@
+"""Shared fixtures: isolated DDS domains and node processes started as a user would."""
+
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / 'config'
+_DOMAIN_BASE = 1 + (os.getpid() % 50) * 4
+
+
+def pytest_configure(config):
+    """Fail early where ROS is required (./run test) but rclpy does not import."""
+    if os.environ.get('TETRABOT_REQUIRE_ROS') == '1':
+        try:
+            import rclpy  # noqa: F401
+        except ImportError as err:  # pragma: no cover - environment problem
+            raise pytest.UsageError(f'TETRABOT_REQUIRE_ROS=1 but rclpy does not import: {err}')
+
+
+def executable(name):
+    """Path of one of our console scripts, next to the running interpreter first."""
+    here = Path(sys.executable).parent / name
+    if here.exists():
+        return str(here)
+    found = shutil.which(name)
+    if not found:
+        pytest.fail(f'executable {name!r} not found; is the package installed?')
+    return found
+
+
+_counter = [0]
+
+
+@pytest.fixture
+def ros_env(monkeypatch):
+    """Environment with a DDS domain of this test's own, loopback only.
+
+    Sets ROS_DOMAIN_ID for this process too, so rclpy contexts created in the test
+    talk to the node processes started with the returned environment.
+    """
+    _counter[0] += 1
+    domain = 100 + (_DOMAIN_BASE + _counter[0]) % 130
+    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
+    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env = dict(os.environ)
+    env['PYTHONUNBUFFERED'] = '1'
+    env['RCUTILS_COLORIZED_OUTPUT'] = '0'
+    return env
+
+
+class NodeProcess:
+    """A node started with its console script; its output goes to a log file."""
+
+    def __init__(self, argv, env, log_path):
+        self.argv = argv
+        self.log_path = log_path
+        self._log = open(log_path, 'wb')
+        self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
+                                     start_new_session=True)
+
+    def output(self):
+        """Everything the process printed so far."""
+        self._log.flush()
+        return Path(self.log_path).read_text(errors='replace')
+
+    def signal(self, sig=signal.SIGINT):
+        """Send a signal to the process."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+
+    def wait(self, timeout=10.0):
+        """Wait for exit and return the exit code."""
+        return self.proc.wait(timeout=timeout)
+
+    def stop(self):
+        """Stop the process: SIGINT, then SIGKILL if it lingers."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=5)
+        self._log.close()
+
+
+@pytest.fixture
+def start_node(ros_env, tmp_path):
+    """Start ``name`` with ROS arguments; every process is stopped at teardown."""
+    started = []
+
+    def _start(name, *ros_args, args=(), env=None):
+        argv = [executable(name), *args]
+        if ros_args:
+            argv += ['--ros-args', *ros_args]
+        log = tmp_path / f'{name}-{len(started)}.log'
+        proc = NodeProcess(argv, env or ros_env, log)
+        started.append(proc)
+        return proc
+
+    yield _start
+    for proc in started:
+        proc.stop()
+
+
+@pytest.fixture
+def ros_node(ros_env):
+    """An rclpy node of the test's own on the test's domain, spun by the helpers below."""
+    rclpy = pytest.importorskip('rclpy')
+    context = rclpy.context.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('test_probe', context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    node.spin_until = lambda cond, timeout=10.0: spin_until(executor, cond, timeout)
+    yield node
+    executor.shutdown()
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def spin_until(executor, condition, timeout=10.0):
+    """Spin until ``condition()`` is true; return whether it became true in time."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        executor.spin_once(timeout_sec=0.02)
+    return bool(condition())
