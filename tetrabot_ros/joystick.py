@@ -1,0 +1,73 @@
+"""Joystick to gait: sigma from the trimpots, and rho from sigma, eqs (13)-(15).
+
+sigma_x, sigma_y are in [-sigma_max, sigma_max] (0.12); negative sigma_x is left,
+positive sigma_y is forward. Eq (14) is used as corrected in design.md 2.2
+(f(-sigma_x, -D_dz) for rho3) and limited as in 2.3.
+"""
+
+import numpy as np
+
+from .gait import GaitCommand, Mode
+
+
+def f(a, b):
+    """Return the paper's smooth switch f(a, b) = (tanh((a + b) 1e6) + 1) / 2."""
+    return 0.5 * (np.tanh((np.asarray(a, dtype=float) + b) * 1e6) + 1.0)
+
+
+def sigma_from_voltage(volts, v_min=1.0, v_max=5.0, sigma_max=0.12):
+    """Return sigma for a trimpot voltage: v_min..v_max maps linearly onto -sigma_max..sigma_max.
+
+    Voltages outside the range are limited to it.
+    """
+    centre = 0.5 * (v_min + v_max)
+    span = 0.5 * (v_max - v_min)
+    return sigma_from_axis((np.asarray(volts, dtype=float) - centre) / span, sigma_max)
+
+
+def sigma_from_axis(axis, sigma_max=0.12):
+    """Return sigma for a normalised axis value in [-1, 1] (limited to it)."""
+    return np.clip(np.asarray(axis, dtype=float), -1.0, 1.0) * sigma_max
+
+
+def speed(sigma_x, sigma_y):
+    """Return v = sqrt(sigma_x^2 + sigma_y^2), eq (13)."""
+    return np.hypot(sigma_x, sigma_y)
+
+
+def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
+    """Return (rho3, rho4), the left and right crawl radii, from eqs (14)-(15) as corrected.
+
+    Straight ahead both are v - D_dz; sigma_x < -D_dz reduces rho3 to v + sigma_x
+    (turn left), sigma_x > D_dz reduces rho4 to v - sigma_x (turn right). Results are
+    limited to [0, rho_max], so the deadzone gives 0 rather than a reversed gait.
+    """
+    sx = np.asarray(sigma_x, dtype=float)
+    v = speed(sx, sigma_y)
+    D = deadzone
+    rho3 = f(sx, v) * (sx + v) * f(-sx, -D) + (v - D) * f(sx, D)
+    rho4 = f(-sx, v) * (-sx + v) * f(sx, -D) + (v - D) * f(-sx, D)
+    return np.clip(rho3, 0.0, rho_max), np.clip(rho4, 0.0, rho_max)
+
+
+def command_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
+    """Return the :class:`GaitCommand` for one joystick position (design 2.3).
+
+    |sigma_y| beyond the deadzone crawls (forward for sigma_y > 0) with rho3, rho4
+    from :func:`rho_from_sigma`; otherwise |sigma_x| beyond it turns in place
+    (left for sigma_x < 0) with rho = v - D_dz; otherwise stop.
+    """
+    sx, sy = float(sigma_x), float(sigma_y)
+    if abs(sy) > deadzone:
+        rho3, rho4 = rho_from_sigma(sx, sy, deadzone, rho_max)
+        mode = Mode.FORWARD if sy > 0.0 else Mode.BACKWARD
+        return GaitCommand(mode, float(rho3), float(rho4))
+    if abs(sx) > deadzone:
+        rho = float(np.clip(speed(sx, sy) - deadzone, 0.0, rho_max))
+        return GaitCommand(Mode.TURN_LEFT if sx < 0.0 else Mode.TURN_RIGHT, rho, rho)
+    return GaitCommand(Mode.STOP)
+
+
+def command_from_params(sigma_x, sigma_y, params):
+    """Return :func:`command_from_sigma` with deadzone and rho_max from ``params``."""
+    return command_from_sigma(sigma_x, sigma_y, params.deadzone, params.rho_max)
