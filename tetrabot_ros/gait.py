@@ -129,7 +129,7 @@ class Gait:
         self._phi_cache = (None, None)
         self._const_cache = {}
         self._last = None
-        self._drho = params.rho_rate * params.tick
+        self._t_last = None
         self._omega = 2.0 * math.pi / params.period
 
     # --- commands ---------------------------------------------------------------
@@ -160,13 +160,18 @@ class Gait:
         if command is not None:
             self.command = command
         goal = targets(self.command, self.params)
+        # rho slews by rho_rate * dt, dt the time since the last step (one tick at first,
+        # at most two ticks, so a stalled caller cannot make rho jump)
+        dt = self.params.tick if self._t_last is None else t - self._t_last
+        self._t_last = t
+        drho = self.params.rho_rate * min(max(dt, 0.0), 2.0 * self.params.tick)
         engaged = True
         for j, (rho_goal, pattern) in enumerate(goal):
             switching = pattern is not None and pattern != self._patterns[j]
             if self._pending is not None or switching:
                 rho_goal = 0.0
             engaged &= not switching
-            self._rho[j] = _toward(self._rho[j], rho_goal, self._drho)
+            self._rho[j] = _toward(self._rho[j], rho_goal, drho)
             if self._rho[j] == 0.0 and pattern is not None and self._pending is None:
                 self._patterns[j] = pattern
         if self._pending is not None and not self._rho.any():
