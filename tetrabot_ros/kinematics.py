@@ -109,45 +109,70 @@ def limb_transform(theta, phi, L, xi=1.0):
     return T
 
 
+_TABLE_N = 4096
+_C_SAFE = 0.9 * G_MAX   # below this, table + two Newton steps reach 1e-12 rad
+
+
+def _newton(phi, c):
+    """Return one Newton step of g(phi) = c from ``phi`` (phi > 0), and the step."""
+    s, co = np.sin(0.5 * phi), np.cos(0.5 * phi)
+    g_phi = 2.0 * s * s / phi
+    step = (c - g_phi) * phi / (2.0 * s * co - g_phi)   # phi g'(phi) = sin(phi) - g(phi)
+    return phi + step, step
+
+
 @lru_cache(maxsize=None)
 def _phi_table():
-    """Return a dense table (g, phi) of the increasing branch (0, PHI_STAR] of g."""
-    phi = np.linspace(0.0, PHI_STAR, 4097)
-    return g(phi), phi
+    """Return phi at c = k G_MAX / N, k = 0..N+1, on the branch (0, PHI_STAR], by bisection."""
+    c = np.minimum(np.arange(_TABLE_N + 2) * (G_MAX / _TABLE_N), G_MAX)
+    lo, hi = np.zeros_like(c), np.full_like(c, PHI_STAR)
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        below = g(mid) < c
+        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
 
 
 def phi_from_radius(radius, L, clamp=False):
     """Return the bending angle phi on (0, PHI_STAR] whose tip lies ``radius`` off-axis.
 
-    Solves eq (8b), g(phi) = radius / L, by table look-up and Newton steps to
+    Solves eq (8b), g(phi) = radius / L, by a uniform table and Newton steps, to
     1e-12 rad. The branch beyond PHI_STAR would give a second, wrong solution, so
     a radius above G_MAX * L raises ``ValueError`` unless ``clamp`` is true, in
     which case it gives PHI_STAR (the farthest reachable radius).
     """
-    c = np.asarray(radius, dtype=float) / L
-    if not np.all(np.isfinite(c)) or np.any(c < 0.0):
+    shape = np.shape(radius)
+    c = np.atleast_1d(np.asarray(radius, dtype=float) / L)
+    if not np.isfinite(c).all() or (c < 0.0).any():
         raise ValueError('radius must be finite and non-negative')
     too_far = c > G_MAX
-    if np.any(too_far):
+    if too_far.any():
         if not clamp:
             worst = float(np.max(c)) * L
             raise ValueError(
                 f'{int(np.count_nonzero(too_far))} target(s) unreachable: radius up to '
                 f'{worst:.6g} m exceeds {G_MAX * L:.6g} m (0.72461 L, L = {L} m)')
         c = np.minimum(c, G_MAX)
-    g_tab, phi_tab = _phi_table()
-    phi = np.interp(c, g_tab, phi_tab)
-    for _ in range(60):
-        s_half = np.sin(phi / 2.0)
-        g_phi = s_half * _sinc(phi / 2.0)
-        slope = np.cos(phi / 2.0) * s_half * 2.0 - g_phi  # phi * g'(phi) = sin(phi) - g(phi)
-        with np.errstate(divide='ignore', invalid='ignore'):
-            step = np.where(slope > 0.0, (c - g_phi) * phi / slope, 0.0)
-        step = np.where(phi > 1e-6, step, 2.0 * c - phi)  # g(phi) = phi / 2 + O(phi^3)
-        phi = np.clip(phi + step, 0.0, PHI_STAR)
-        if np.all(np.abs(step) < 1e-13):
-            break
-    return _out(phi)
+    table = _phi_table()
+    u = c * (_TABLE_N / G_MAX)
+    k = u.astype(np.intp)
+    phi = table[k] + (u - k) * (table[k + 1] - table[k])
+    tiny = phi < 1e-6                   # g(phi) = phi / 2 - phi^3 / 24: phi = 2c to 1e-19
+    if tiny.any():
+        phi = np.where(tiny, 1.0, phi)
+    phi, _ = _newton(phi, c)
+    phi, _ = _newton(phi, c)
+    steep = c > _C_SAFE                 # near the top g' -> 0: iterate until converged
+    if steep.any():
+        p, cs = phi[steep], c[steep]
+        for _ in range(100):
+            p, step = _newton(np.minimum(p, PHI_STAR), cs)
+            if np.all(np.abs(step) < 1e-13):
+                break
+        phi[steep] = np.minimum(p, PHI_STAR)
+    if tiny.any():
+        phi = np.where(tiny, 2.0 * c, phi)
+    return _out(np.minimum(phi, PHI_STAR).reshape(shape))
 
 
 def limb_ik(x, y, L, clamp=False):
@@ -157,7 +182,7 @@ def limb_ik(x, y, L, clamp=False):
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
-    return _out(np.arctan2(y, x)), phi_from_radius(np.hypot(x, y), L, clamp=clamp)
+    return _out(np.arctan2(y, x)), phi_from_radius(np.sqrt(x * x + y * y), L, clamp=clamp)
 
 
 def rot_x(a):

@@ -1,0 +1,74 @@
+"""Pressure map and the model parameter file."""
+
+import numpy as np
+import pytest
+import yaml
+
+from tetrabot_ros.params import ModelParams, ParamError, load_params, names, read_mapping
+from tetrabot_ros.pressure import PressureMap, lengths_from_pressure, pressure_from_lengths
+
+from conftest import CONFIG
+
+
+def test_pressure_map_and_limits():
+    assert pressure_from_lengths(0.0) == 0.5
+    assert pressure_from_lengths(0.01) == pytest.approx(1.3)
+    assert np.array_equal(pressure_from_lengths([-0.01, 0.05]), [0.0, 3.0])
+    assert pressure_from_lengths(0.01, gain=100, offset=0.2, p_max=1.0) == 1.0
+    assert lengths_from_pressure(1.3) == pytest.approx(0.01)
+
+
+def test_pressure_map_counts_saturations():
+    pm = PressureMap(load_params())
+    p = pm(np.array([-0.01, 0.0, 0.01, 0.04]))
+    assert np.allclose(p, [0.0, 0.5, 1.3, 3.0])
+    assert pm.last_saturated == 2 and pm.saturations == 2
+    pm(np.zeros(3))
+    assert pm.last_saturated == 0 and pm.saturations == 2
+
+
+def test_config_file_is_a_ros_params_file_with_every_parameter():
+    data = yaml.safe_load((CONFIG / 'tetrabot.yaml').read_text())
+    assert set(data['/**']['ros__parameters']) == set(names())
+    p = load_params(CONFIG / 'tetrabot.yaml')
+    assert (p.limb_length, p.muscle_radius, p.gait_period_ticks, p.rho_max) == (
+        0.24, 0.013, 100.0, 0.12)
+    assert p.period == pytest.approx(1.0)
+
+
+def test_default_path_finds_the_file_and_overrides_apply():
+    assert load_params() == load_params(CONFIG / 'tetrabot.yaml')
+    assert load_params(deadzone=0.02).deadzone == 0.02
+    with pytest.raises(ParamError, match='unknown'):
+        load_params(dead_zone=0.02)
+
+
+@pytest.mark.parametrize('change, message', [
+    ({'limb_length': -1.0}, "'limb_length' must be > 0"),
+    ({'tick': 'fast'}, "'tick' must be a finite number"),
+    ({'rho_max': 0.5}, 'beyond the limb'),
+    ({'pressure_min_bar': 3.0}, 'pressure_min_bar must be below'),
+    ({'deadzone': 0.2}, 'deadzone'),
+    ({'max_step_bar': float('nan')}, 'finite'),
+])
+def test_bad_values_fail_with_a_message_that_says_what_to_fix(change, message):
+    with pytest.raises(ParamError, match=message):
+        load_params(**change)
+
+
+def test_bad_files_fail_clearly(tmp_path):
+    missing = tmp_path / 'missing.yaml'
+    with pytest.raises(ParamError, match='cannot read'):
+        load_params(missing)
+    broken = tmp_path / 'broken.yaml'
+    broken.write_text('/**: {ros__parameters: {limb_length: [}')
+    with pytest.raises(ParamError, match='cannot read'):
+        load_params(broken)
+    partial = tmp_path / 'partial.yaml'
+    partial.write_text('limb_length: 0.3\n')
+    with pytest.raises(ParamError, match='missing parameter'):
+        load_params(partial)
+    flat = tmp_path / 'flat.yaml'
+    flat.write_text(yaml.safe_dump(read_mapping(CONFIG / 'tetrabot.yaml')))
+    assert load_params(flat) == load_params()
+    assert isinstance(load_params(flat), ModelParams)
