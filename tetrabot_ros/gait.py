@@ -184,9 +184,9 @@ class Gait:
     def _phi(self, rho):
         """Return phi for each role's radius (eq 8b), cached while rho does not change."""
         key, phi = self._phi_cache
-        if key is None or not np.array_equal(key, rho):
+        if key != rho.tobytes():
             phi = phi_from_radius(rho, self.params.limb_length)
-            self._phi_cache = (rho.copy(), phi)
+            self._phi_cache = (rho.tobytes(), phi)
         return phi
 
     def _constants(self, patterns, orientation):
@@ -219,7 +219,8 @@ class Gait:
             over = np.abs(step) > p.max_step_bar
             limited = int(np.count_nonzero(over))
             if limited:
-                pressures = self._last + np.clip(step, -p.max_step_bar, p.max_step_bar)
+                pressures = self._last + np.minimum(np.maximum(step, -p.max_step_bar),
+                                                    p.max_step_bar)
                 self.limited_total += limited
         if limit:
             self._last = pressures

@@ -31,6 +31,10 @@ G_MAX = 0.7246113537767085
 ROLES = ('body', 'front', 'left', 'right')
 
 
+#: 2 pi (i - 1) / 3 for muscles i = 1, 2, 3 (eq 1).
+_MUSCLE_ANGLES = 2.0 * np.pi * np.arange(3) / 3.0
+
+
 def _out(a):
     """Return a 0-d array as a numpy scalar, anything else unchanged."""
     return a[()] if isinstance(a, np.ndarray) and a.ndim == 0 else a
@@ -54,8 +58,7 @@ def lengths_from_config(theta, phi, r):
     """
     theta = np.asarray(theta, dtype=float)[..., None]
     phi = np.asarray(phi, dtype=float)[..., None]
-    i = np.arange(3)
-    return -r * phi * np.cos(2.0 * np.pi * i / 3.0 - theta)
+    return -r * phi * np.cos(_MUSCLE_ANGLES - theta)
 
 
 def config_from_lengths(l, r):

@@ -43,6 +43,7 @@ class PressureMap:
     def __call__(self, l):
         """Return pressures in bar for ``l`` and count the saturated muscles."""
         raw = self.gain * np.asarray(l, dtype=float) + self.offset
-        self.last_saturated = int(np.count_nonzero((raw < self.p_min) | (raw > self.p_max)))
+        p = np.minimum(np.maximum(raw, self.p_min), self.p_max)
+        self.last_saturated = int(np.count_nonzero(p != raw))
         self.saturations += self.last_saturated
-        return np.clip(raw, self.p_min, self.p_max)
+        return p
