@@ -1,4 +1,5 @@
-"""Model speed: vectorised IK over 10^6 targets vs scipy brentq per point; one control tick.
+"""
+Model speed: vectorised IK over 10^6 targets vs scipy brentq per point; one control tick.
 
 Run: ``python benchmarks/bench_model.py [--targets N]``. Prints the figures and the
 ratios to the baselines measured in the same run; goals from issue 2: IK under

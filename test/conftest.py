@@ -1,12 +1,12 @@
 """Shared fixtures: isolated DDS domains and node processes started as a user would."""
 
 import os
+from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
@@ -40,7 +40,8 @@ _counter = [0]
 
 @pytest.fixture
 def ros_env(monkeypatch):
-    """Environment with a DDS domain of this test's own, loopback only.
+    """
+    Environment with a DDS domain of this test's own, loopback only.
 
     Sets ROS_DOMAIN_ID for this process too, so rclpy contexts created in the test
     talk to the node processes started with the returned environment.
@@ -112,7 +113,7 @@ def start_node(ros_env, tmp_path):
 
 @pytest.fixture
 def ros_node(ros_env):
-    """An rclpy node of the test's own on the test's domain, spun by the helpers below."""
+    """Yield an rclpy node of the test's own on the test's domain, spun by the helpers below."""
     rclpy = pytest.importorskip('rclpy')
     context = rclpy.context.Context()
     rclpy.init(context=context)

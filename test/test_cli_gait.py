@@ -2,12 +2,10 @@
 
 import subprocess
 
+from conftest import executable
 import numpy as np
-
 from tetrabot_ros.gait import Gait, GaitCommand, Mode
 from tetrabot_ros.params import load_params
-
-from conftest import executable
 
 
 def run(*args):

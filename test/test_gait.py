@@ -2,9 +2,9 @@
 
 import math
 
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
 
 from tetrabot_ros import kinematics as k
 from tetrabot_ros.gait import Gait, GaitCommand, Mode, steady_max_step_bar, targets

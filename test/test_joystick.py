@@ -1,8 +1,8 @@
 """Joystick map, eqs (13)-(15) as corrected in design.md 2.2-2.3."""
 
+from hypothesis import given, strategies as st
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
 
 from tetrabot_ros.gait import Mode
 from tetrabot_ros.joystick import (command_from_sigma, f, rho_from_sigma, sigma_from_axis,

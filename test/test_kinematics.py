@@ -2,9 +2,9 @@
 
 import math
 
+from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
 from scipy.optimize import brentq
 
 from tetrabot_ros import kinematics as k
@@ -16,7 +16,7 @@ phis = st.floats(1e-9, math.pi)
 
 @given(thetas, phis)
 def test_eq1_and_eq2_invert_each_other(theta, phi):
-    l = k.lengths_from_config(theta, phi, R)
+    l = k.lengths_from_config(theta, phi, R)  # noqa: E741 (the paper's symbol)
     assert abs(l.sum()) < 1e-15
     theta2, phi2 = k.config_from_lengths(l, R)
     assert phi2 == pytest.approx(phi, rel=1e-9, abs=1e-12)

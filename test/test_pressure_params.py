@@ -1,13 +1,11 @@
 """Pressure map and the model parameter file."""
 
+from conftest import CONFIG
 import numpy as np
 import pytest
+from tetrabot_ros.params import load_params, ModelParams, names, ParamError, read_mapping
+from tetrabot_ros.pressure import lengths_from_pressure, pressure_from_lengths, PressureMap
 import yaml
-
-from tetrabot_ros.params import ModelParams, ParamError, load_params, names, read_mapping
-from tetrabot_ros.pressure import PressureMap, lengths_from_pressure, pressure_from_lengths
-
-from conftest import CONFIG
 
 
 def test_pressure_map_and_limits():

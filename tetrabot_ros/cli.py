@@ -1,4 +1,5 @@
-"""The ``tetrabot`` command: one subcommand per module in ``SUBCOMMANDS``.
+"""
+The ``tetrabot`` command: one subcommand per module in ``SUBCOMMANDS``.
 
 Each listed module defines ``register(subparsers)``, which adds its parser and
 sets ``func`` (called with the parsed arguments; its return value is the exit
@@ -11,6 +12,8 @@ import sys
 
 SUBCOMMANDS = (
     'tetrabot_ros.gait_cli',
+    'tetrabot_ros.vision.calibrate',
+    'tetrabot_ros.bag.cli',
 )
 
 

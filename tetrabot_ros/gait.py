@@ -1,4 +1,5 @@
-"""Gaits: one circular trajectory form for every gait, smooth transitions, CoG shift.
+"""
+Gaits: one circular trajectory form for every gait, smooth transitions, CoG shift.
 
 Each role j's tip follows, in its limb base frame (design.md 2.5, eq 12)::
 
@@ -16,9 +17,9 @@ does the same for all roles. So commanded pressures stay continuous; a final lim
 of ``max_step_bar`` per tick per muscle guarantees it and counts any intervention.
 """
 
+from dataclasses import dataclass
 import enum
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -39,7 +40,8 @@ class Mode(enum.Enum):
 
 @dataclass(frozen=True)
 class GaitCommand:
-    """What the joystick asks for: a mode and the left/right crawl radii rho3, rho4 [m].
+    """
+    What the joystick asks for: a mode and the left/right crawl radii rho3, rho4 [m].
 
     In-place turns use the mean of the two radii on the front, left and right limbs.
     """
@@ -73,7 +75,8 @@ LEAN_BACKWARD = (1.0, 0.0, 0.0)      # x = -rho
 
 
 def targets(command, params):
-    """Return the target (rho, pattern) of each role (body, front, left, right).
+    """
+    Return the target (rho, pattern) of each role (body, front, left, right).
 
     ``pattern`` None means the role rests (rho 0) in whatever pattern it has.
     """
@@ -109,7 +112,8 @@ class GaitOutput(NamedTuple):
 
 
 class Gait:
-    """The gait for one robot: :meth:`evaluate` is steady state, :meth:`step` transitions.
+    """
+    The gait for one robot: :meth:`evaluate` is steady state, :meth:`step` transitions.
 
     ``params`` is a :class:`~tetrabot_ros.params.ModelParams`; time ``t`` is in seconds,
     the phase 2 pi t / (tau * tick) comes from it (so jitter does not drift the gait).
@@ -236,7 +240,8 @@ def _toward(value, goal, max_step):
 
 
 def steady_max_step_bar(params):
-    """Return the largest per-tick pressure step of the fastest steady gait (rho = rho_max).
+    """
+    Return the largest per-tick pressure step of the fastest steady gait (rho = rho_max).
 
     A muscle's length swings with amplitude r phi; at angular rate 2 pi / tau per tick
     its pressure moves at most gain * r * phi * 2 pi / tau per tick.

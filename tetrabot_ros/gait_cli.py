@@ -1,4 +1,5 @@
-"""``tetrabot gait``: one cycle of a gait as a pressure table, and optionally a plot.
+"""
+``tetrabot gait``: one cycle of a gait as a pressure table, and optionally a plot.
 
 The plot shows what the paper's Fig. 4D shows (each limb tip's path projected on
 its base XY plane), the 12 pressures over the cycle and the robot's shape at one

@@ -1,4 +1,5 @@
-"""Joystick to gait: sigma from the trimpots, and rho from sigma, eqs (13)-(15).
+"""
+Joystick to gait: sigma from the trimpots, and rho from sigma, eqs (13)-(15).
 
 sigma_x, sigma_y are in [-sigma_max, sigma_max] (0.12); negative sigma_x is left,
 positive sigma_y is forward. Eq (14) is used as corrected in design.md 2.2
@@ -11,12 +12,13 @@ from .gait import GaitCommand, Mode
 
 
 def f(a, b):
-    """Return the paper's smooth switch f(a, b) = (tanh((a + b) 1e6) + 1) / 2."""
+    """Return the paper's smooth switch, (tanh((a + b) 1e6) + 1) / 2."""
     return 0.5 * (np.tanh((np.asarray(a, dtype=float) + b) * 1e6) + 1.0)
 
 
 def sigma_from_voltage(volts, v_min=1.0, v_max=5.0, sigma_max=0.12):
-    """Return sigma for a trimpot voltage: v_min..v_max maps linearly onto -sigma_max..sigma_max.
+    """
+    Return sigma for a trimpot voltage: v_min..v_max maps linearly onto -sigma_max..sigma_max.
 
     Voltages outside the range are limited to it.
     """
@@ -36,7 +38,8 @@ def speed(sigma_x, sigma_y):
 
 
 def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
-    """Return (rho3, rho4), the left and right crawl radii, from eqs (14)-(15) as corrected.
+    """
+    Return (rho3, rho4), the left and right crawl radii, from eqs (14)-(15) as corrected.
 
     Straight ahead both are v - D_dz; sigma_x < -D_dz reduces rho3 to v + sigma_x
     (turn left), sigma_x > D_dz reduces rho4 to v - sigma_x (turn right). Results are
@@ -51,7 +54,8 @@ def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
 
 
 def command_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
-    """Return the :class:`GaitCommand` for one joystick position (design 2.3).
+    """
+    Return the :class:`GaitCommand` for one joystick position (design 2.3).
 
     |sigma_y| beyond the deadzone crawls (forward for sigma_y > 0) with rho3, rho4
     from :func:`rho_from_sigma`; otherwise |sigma_x| beyond it turns in place

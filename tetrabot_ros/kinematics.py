@@ -1,4 +1,5 @@
-"""Constant-curvature limb kinematics (eqs 1-8) and the tetrahedral robot (eqs 9-11).
+"""
+Constant-curvature limb kinematics (eqs 1-8) and the tetrahedral robot (eqs 9-11).
 
 Units: metres and radians. Every function takes scalars or numpy arrays and
 broadcasts; a scalar in gives a numpy scalar (or a small array) out.
@@ -13,10 +14,10 @@ Conventions (design.md sections 1-2):
 * Limbs are numbered 1..4 in names and documentation, indexed 0..3 in arrays.
 """
 
-import math
 from dataclasses import dataclass
 from functools import lru_cache
 from itertools import permutations
+import math
 
 import numpy as np
 
@@ -52,7 +53,8 @@ def g(phi):
 
 
 def lengths_from_config(theta, phi, r):
-    """Return muscle length changes l_i = -r phi cos(2 pi (i - 1) / 3 - theta), eq (1).
+    """
+    Return muscle length changes l_i = -r phi cos(2 pi (i - 1) / 3 - theta), eq (1).
 
     The result has shape ``(..., 3)`` (muscles 1, 2, 3); the three sum to 0.
     """
@@ -61,13 +63,14 @@ def lengths_from_config(theta, phi, r):
     return -r * phi * np.cos(_MUSCLE_ANGLES - theta)
 
 
-def config_from_lengths(l, r):
-    """Return (theta, phi) from muscle length changes ``l`` of shape (..., 3), eq (2).
+def config_from_lengths(l, r):  # noqa: E741 (the paper's symbol)
+    """
+    Return (theta, phi) from muscle length changes ``l`` of shape (..., 3), eq (2).
 
     Only l_2 and l_3 are used: l_1 is fixed by the backbone constraint sum(l) = 0.
     A straight limb (all l = 0) gives theta = 0, phi = 0.
     """
-    l = np.asarray(l, dtype=float)
+    l = np.asarray(l, dtype=float)  # noqa: E741
     l2, l3 = l[..., 1], l[..., 2]
     phi = (2.0 / r) * np.sqrt((l2 * l2 + l3 * l3 + l2 * l3) / 3.0)
     theta = np.arctan2(l3 - l2, np.sqrt(3.0) * (l2 + l3))
@@ -75,7 +78,8 @@ def config_from_lengths(l, r):
 
 
 def limb_point(theta, phi, L, xi=1.0):
-    """Return the centre-line point at ``xi`` in the limb base frame, eqs (4)-(6).
+    """
+    Return the centre-line point at ``xi`` in the limb base frame, eqs (4)-(6).
 
     x = L xi^2 phi / 2 ... written as L xi sin(xi phi / 2) sinc(xi phi / 2) cos(theta),
     which is the paper's L (1 - cos(xi phi)) cos(theta) / phi for phi > 0; likewise
@@ -89,7 +93,8 @@ def limb_point(theta, phi, L, xi=1.0):
 
 
 def limb_transform(theta, phi, L, xi=1.0):
-    """Return the homogeneous transform T_j(q, xi) of eq (3), shape (..., 4, 4).
+    """
+    Return the homogeneous transform T_j(q, xi) of eq (3), shape (..., 4, 4).
 
     The rotation is R_Z(theta) R_Y(xi phi) R_Z(-theta); the translation is
     :func:`limb_point`.
@@ -137,7 +142,8 @@ def _phi_table():
 
 
 def phi_from_radius(radius, L, clamp=False):
-    """Return the bending angle phi on (0, PHI_STAR] whose tip lies ``radius`` off-axis.
+    """
+    Return the bending angle phi on (0, PHI_STAR] whose tip lies ``radius`` off-axis.
 
     Solves eq (8b), g(phi) = radius / L, by a uniform table and Newton steps, to
     1e-12 rad. The branch beyond PHI_STAR would give a second, wrong solution, so
@@ -179,7 +185,8 @@ def phi_from_radius(radius, L, clamp=False):
 
 
 def limb_ik(x, y, L, clamp=False):
-    """Return (theta, phi) putting the limb tip over (x, y) in its base frame, eq (8).
+    """
+    Return (theta, phi) putting the limb tip over (x, y) in its base frame, eq (8).
 
     theta = atan2(y, x) (eq 8a); phi from :func:`phi_from_radius` (eq 8b).
     """
@@ -216,7 +223,8 @@ def _limb_rotations():
 
 
 def limb_rotations():
-    """Return the four limb base orientations in the robot frame {O_R}, shape (4, 3, 3).
+    """
+    Return the four limb base orientations in the robot frame {O_R}, shape (4, 3, 3).
 
     Corrected eq (9): limb 1 is the robot frame; limb k = 2, 3, 4 is
     R_Z(2 pi (k - 2) / 3) R_Y(pi/2 + delta). Every pair of limb axes is
@@ -232,7 +240,8 @@ def limb_axes():
 
 
 def base_transform(alpha, beta, gamma, x, y, z):
-    """Return T_b(q_b) of eq (10): Z-Y-X Euler angles (yaw alpha, pitch beta, roll gamma).
+    """
+    Return T_b(q_b) of eq (10): Z-Y-X Euler angles (yaw alpha, pitch beta, roll gamma).
 
     The paper leaves the Euler convention open; we use R = R_Z(alpha) R_Y(beta) R_X(gamma)
     (REP-103 yaw-pitch-roll) and translation (x, y, z).
@@ -244,7 +253,8 @@ def base_transform(alpha, beta, gamma, x, y, z):
 
 
 def robot_centrelines(theta, phi, L, base=None, n=20):
-    """Return the centre lines of all four limbs in the world frame, shape (4, n, 3), eq (11).
+    """
+    Return the centre lines of all four limbs in the world frame, shape (4, n, 3), eq (11).
 
     ``theta`` and ``phi`` have four entries (physical limbs 1..4, each in its own base
     frame); ``base`` is T_b (4x4, default identity): world = T_b T_limb(k) T_k(q, xi).
@@ -262,7 +272,8 @@ def robot_centrelines(theta, phi, L, base=None, n=20):
 
 @dataclass(frozen=True)
 class Orientation:
-    """One of the tetrahedron's 12 rotations, seen as a remap of limbs to gait roles.
+    """
+    One of the tetrahedron's 12 rotations, seen as a remap of limbs to gait roles.
 
     ``rotation`` takes the robot's physical frame to the canonical gait frame (it
     maps physical limb ``limb_of_role[j]``'s axis onto role j's axis).
@@ -320,7 +331,8 @@ def _orientations():
 
 
 def orientations():
-    """Return the 12 orientations (rotations of the tetrahedron), computed from the model.
+    """
+    Return the 12 orientations, the tetrahedron's rotations computed from the model.
 
     Index 0 is the canonical one (limb 1 on top, limb 2 in front). Each maps limb
     axes onto limb axes; see :class:`Orientation` (design 2.8).
@@ -329,7 +341,8 @@ def orientations():
 
 
 def orientation_for(top_limb, front_limb=None):
-    """Return the orientation with ``top_limb`` on top and ``front_limb`` in front.
+    """
+    Return the orientation with ``top_limb`` on top and ``front_limb`` in front.
 
     ``front_limb`` defaults to the lowest-numbered other limb. Raises ``ValueError``
     for a limb outside 1..4 or a front limb equal to the top limb.
@@ -346,7 +359,8 @@ def orientation_for(top_limb, front_limb=None):
 
 
 def top_limb_from_up(up):
-    """Return the physical limb (1..4) whose axis is nearest ``up`` (robot frame), and cosines.
+    """
+    Return the physical limb (1..4) whose axis is nearest ``up`` (robot frame), and cosines.
 
     ``up`` is the direction opposite gravity in the robot's physical frame (an IMU's
     measured acceleration at rest points up). The cosines let callers add hysteresis.

@@ -1,4 +1,5 @@
-"""Model parameters, loaded from the one YAML file the nodes also read (config/tetrabot.yaml).
+"""
+Model parameters, loaded from the one YAML file the nodes also read (config/tetrabot.yaml).
 
 The file is a ROS 2 params file: values under ``/**: ros__parameters``. A plain
 mapping of the same names is accepted too. Unknown names, wrong types and values
@@ -8,8 +9,8 @@ out of range raise :class:`ParamError` with a message that says what to fix.
 import dataclasses
 import math
 import os
-import sys
 from pathlib import Path
+import sys
 
 import yaml
 
@@ -65,7 +66,7 @@ class ModelParams:
         reach = G_MAX * self.limb_length
         for name in ('rho_max', 'cog_shift_rho'):
             if getattr(self, name) > reach:
-                raise ParamError(f'{name} = {getattr(self, name)} m is beyond the limb\'s reach '
+                raise ParamError(f"{name} = {getattr(self, name)} m is beyond the limb's reach "
                                  f'{reach:.4f} m (0.72461 * limb_length)')
 
     @property
@@ -84,7 +85,8 @@ def names():
 
 
 def default_config_path():
-    """Return the installed (or source-tree) config/tetrabot.yaml.
+    """
+    Return the installed (or source-tree) config/tetrabot.yaml.
 
     Looks in $TETRABOT_CONFIG, the ament index share directory, sys.prefix/share,
     then the source checkout.

@@ -1,4 +1,5 @@
-"""Muscle length change to pressure: P = 80 l + 0.5 bar, limited to 0..3 bar (Sec. II).
+"""
+Muscle length change to pressure: P = 80 l + 0.5 bar, limited to 0..3 bar (Sec. II).
 
 Gain, offset and limits are parameters (config/tetrabot.yaml); bar here, pascals on
 topics (1 bar = 1e5 Pa).
@@ -9,12 +10,12 @@ import numpy as np
 PA_PER_BAR = 1.0e5
 
 
-def pressure_from_lengths(l, gain=80.0, offset=0.5, p_min=0.0, p_max=3.0):
+def pressure_from_lengths(l, gain=80.0, offset=0.5, p_min=0.0, p_max=3.0):  # noqa: E741
     """Return muscle pressures in bar for length changes ``l`` in metres (any shape)."""
     return np.clip(gain * np.asarray(l, dtype=float) + offset, p_min, p_max)
 
 
-def saturated(l, gain=80.0, offset=0.5, p_min=0.0, p_max=3.0):
+def saturated(l, gain=80.0, offset=0.5, p_min=0.0, p_max=3.0):  # noqa: E741
     """Return a boolean mask of the muscles whose pressure the limits cut off."""
     p = gain * np.asarray(l, dtype=float) + offset
     return (p < p_min) | (p > p_max)
@@ -26,7 +27,8 @@ def lengths_from_pressure(p, gain=80.0, offset=0.5):
 
 
 class PressureMap:
-    """The pressure map of a :class:`~tetrabot_ros.params.ModelParams`, with a saturation count.
+    """
+    The pressure map of a :class:`~tetrabot_ros.params.ModelParams`, with a saturation count.
 
     ``saturations`` counts muscles cut off by the limits since construction.
     """
@@ -40,7 +42,7 @@ class PressureMap:
         self.saturations = 0
         self.last_saturated = 0
 
-    def __call__(self, l):
+    def __call__(self, l):  # noqa: E741
         """Return pressures in bar for ``l`` and count the saturated muscles."""
         raw = self.gain * np.asarray(l, dtype=float) + self.offset
         p = np.minimum(np.maximum(raw, self.p_min), self.p_max)

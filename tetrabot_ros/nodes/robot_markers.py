@@ -12,7 +12,7 @@ Publishes:
                   the model's FK (eqs 4-6, 9); ns 'body': a sphere at the centre (id 0);
                   ns 'tips': a sphere at each tip (ids 1..4). Frame: frame_id, the robot
                   frame {O_R} (x forward, y left, z along limb 1), metres.
-Parameters:
+ROS parameters:
   frame_id      string  'base_link'  frame of the markers
   points        int     20           points per centre line
   limb_width    double  0.04         line width [m] (the limbs' 40 mm diameter)
