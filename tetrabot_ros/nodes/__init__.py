@@ -1,10 +1,15 @@
-"""rclpy nodes: thin adapters that declare parameters, wire topics and call the core.
+"""
+rclpy nodes: thin adapters that declare parameters, wire topics and call the core.
 
 Every node's executable goes through :func:`run_node`, which answers ``--help``
 without starting ROS, turns configuration errors into one clear line and exit
 status 2, and owns SIGINT/SIGTERM: rclpy's own handler would shut the context
 down before the node could leave the hardware safe, so it is disabled and the
 node's ``on_shutdown()`` (if it has one) runs while the context is still up.
+A node that must stop by itself (its hardware is gone) sets ``exit_code``; the
+loop ends, ``on_shutdown()`` runs and the executable exits with that status.
+A node with a ``make_executor()`` method is spun by the executor it returns
+(default: SingleThreadedExecutor).
 """
 
 import signal
@@ -36,10 +41,11 @@ def run_node(make_node, argv=None, doc=''):
     status = 0
     try:
         node = make_node()
-        executor = SingleThreadedExecutor()
+        executor = getattr(node, 'make_executor', SingleThreadedExecutor)()
         executor.add_node(node)
-        while not stop.is_set() and rclpy.ok():
+        while not stop.is_set() and rclpy.ok() and getattr(node, 'exit_code', None) is None:
             executor.spin_once(timeout_sec=0.05)
+        status = getattr(node, 'exit_code', None) or 0
     except ConfigError as err:
         print(f'[FATAL] {err}', file=sys.stderr)
         status = 2
@@ -53,3 +59,33 @@ def run_node(make_node, argv=None, doc=''):
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     return status
+
+
+def declare_params(node, specs):
+    """
+    Declare read-only parameters and return their values by name.
+
+    ``specs`` maps a name to ``(default, description)`` or ``(default, description,
+    (low, high))``; the default fixes the type. A value of the wrong type or out
+    of range (from a params file or ``-p``) raises ConfigError.
+    """
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    values = {}
+    for name, (default, description, *bounds) in specs.items():
+        descriptor = ParameterDescriptor(description=description, read_only=True)
+        if bounds and isinstance(default, float):
+            descriptor.floating_point_range = [
+                FloatingPointRange(from_value=float(bounds[0][0]), to_value=float(bounds[0][1]))]
+        elif bounds:
+            descriptor.integer_range = [
+                IntegerRange(from_value=int(bounds[0][0]), to_value=int(bounds[0][1]), step=1)]
+        try:
+            values[name] = node.declare_parameter(name, default, descriptor).value
+        except InvalidParameterTypeException:
+            raise ConfigError(f'parameter {name} must be of type {type(default).__name__}'
+                              f' (e.g. {default!r})') from None
+        except InvalidParameterValueException:
+            raise ConfigError(f'parameter {name} must lie in {list(bounds[0])}') from None
+    return values

@@ -1,0 +1,51 @@
+"""The backend interface every regulator backend implements, and its errors."""
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+
+class BackendError(RuntimeError):
+    """A write or read failed; the link may still recover."""
+
+
+class LinkLost(BackendError):
+    """The backend can no longer confirm that the regulators hear it."""
+
+
+class BackendUnavailable(RuntimeError):
+    """The backend cannot start: missing library, driver, device or bad option."""
+
+
+@dataclass(frozen=True)
+class Option:
+    """A backend option: its default (which fixes its type) and what it means."""
+
+    default: object
+    description: str
+
+
+class Backend(ABC):
+    """
+    Twelve regulator setpoints out, optionally twelve measured pressures back.
+
+    Subclasses set ``name`` and ``options`` and open their resources in
+    ``__init__`` (raising BackendUnavailable when they cannot); every array is
+    in physical channel order and in pascals.
+    """
+
+    name = ''
+    options = {}
+
+    def __init__(self, channel_map):
+        self.channel_map = channel_map
+
+    @abstractmethod
+    def write(self, pressures_pa):
+        """Send 12 finite setpoints; raise BackendError (or LinkLost) on failure."""
+
+    def read(self):
+        """Return the 12 measured pressures, or None if this backend cannot measure."""
+        return None
+
+    def close(self):
+        """Release the hardware; the setpoints last written stay on the regulators."""

@@ -1,0 +1,50 @@
+"""
+Build and parse the 12-channel pressure messages (``pressure/command``, ``pressure/measured``).
+
+std_msgs/Float64MultiArray, values in pascals, physical channel order
+``3 * (limb - 1) + (muscle - 1)``, labelled layout ``limb`` (size 4, stride 12)
+x ``muscle`` (size 3, stride 3), ``data_offset = 0``.
+"""
+
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
+
+from ..hardware.channels import CHANNELS, LIMBS, MUSCLES
+
+_SHAPE = [('limb', LIMBS, CHANNELS), ('muscle', MUSCLES, MUSCLES)]
+
+
+def pressure_layout():
+    """Return the layout every pressure message carries."""
+    return MultiArrayLayout(
+        dim=[MultiArrayDimension(label=label, size=size, stride=stride)
+             for label, size, stride in _SHAPE],
+        data_offset=0)
+
+
+def pressure_msg(values_pa, stamp=None):
+    """
+    Return a Float64MultiArray of ``values_pa`` (12 pressures in Pa, physical order).
+
+    Float64MultiArray has no header, so ``stamp`` (a time or None) does not
+    travel: it is accepted so callers can treat all their outputs alike, and
+    receivers judge a command's age by its receive time.
+    """
+    return Float64MultiArray(layout=pressure_layout(), data=[float(v) for v in values_pa])
+
+
+def pressures_from_msg(msg):
+    """
+    Return the pressures of ``msg`` as a list of floats, in physical order.
+
+    A message without a layout is taken as plain data; a layout other than
+    4 limbs x 3 muscles, or a non-zero data_offset, raises ValueError. The
+    number and the values of the data are for the caller to judge.
+    """
+    layout = msg.layout
+    if layout.data_offset != 0:
+        raise ValueError(f'layout data_offset is {layout.data_offset}, expected 0')
+    if layout.dim:
+        shape = [(d.label, d.size, d.stride) for d in layout.dim]
+        if shape != _SHAPE:
+            raise ValueError(f'layout {shape} is not limb(4, stride 12) x muscle(3, stride 3)')
+    return list(msg.data)
