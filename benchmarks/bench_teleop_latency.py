@@ -1,0 +1,249 @@
+"""
+Teleop latency and gait timer jitter over DDS, with the CPU of each node.
+
+Starts joystick_mapper and gait_generator as processes (console scripts, config/tetrabot.yaml
+and config/teleop.yaml) in a namespace of their own; this process is the third one.
+
+1. Latency: Joy at ``--rate`` Hz (100) for ``--seconds`` (60), the stick moving so every
+   message is a new command; for each Joy, the time from its publication to the arrival
+   here of the pressure/command of the first gait step that used it (paired through
+   gait/state's command_stamp and the DDS source timestamps), after a 2 s warm-up.
+   Goal: p99 under 5 ms.
+2. Jitter: a steady stick for ``--seconds``; the gait step times (limb_states stamps,
+   the generator's clock at each timer callback) against the 100 Hz period, and the
+   arrival intervals here. Goal: p99 under 1 ms.
+
+usage: bench_teleop_latency.py [--seconds 60] [--rate 100] [--rt] [--json out.json]
+(--rt runs both nodes with SCHED_FIFO priority 10 through chrt, as a deployment may.)
+"""
+
+import argparse
+import bisect
+import json
+import math
+import os
+from pathlib import Path
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import numpy as np
+import psutil
+import rclpy
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState, Joy
+from std_msgs.msg import Float64MultiArray
+
+CONFIG = Path(__file__).resolve().parents[1] / 'config'
+RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
+ENABLE = 4          # config/teleop.yaml: enable_button
+
+
+def executable(name):
+    """Return the path of one of our console scripts."""
+    return shutil.which(name, path=str(Path(sys.executable).parent)) or shutil.which(name)
+
+
+class Recorder:
+    """Subscriptions of the bench: arrival and source times from the DDS message info."""
+
+    def __init__(self, node, ns):
+        self.pressure = []          # (source ns, received ns)
+        self.state = []             # (source ns, command stamp ns)
+        self.step_stamps = []       # limb_states stamps [s]
+        self.limb_arrivals = []     # received ns
+        node.create_subscription(Float64MultiArray, f'{ns}/pressure/command', self._on_pressure,
+                                 RELIABLE)
+        node.create_subscription(JointState, f'{ns}/gait/state', self._on_state, RELIABLE)
+        node.create_subscription(JointState, f'{ns}/limb_states', self._on_limbs, RELIABLE)
+
+    def _on_pressure(self, msg, info):
+        self.pressure.append((info['source_timestamp'], info['received_timestamp']))
+
+    def _on_state(self, msg, info):
+        stamp = dict(zip(msg.name, msg.position)).get('command_stamp', 0.0)
+        self.state.append((info['source_timestamp'], int(round(stamp * 1e9))))
+
+    def _on_limbs(self, msg, info):
+        self.step_stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+        self.limb_arrivals.append(info['received_timestamp'])
+
+
+def run_joy(node, pub, seconds, rate, moving):
+    """Publish Joy at ``rate`` for ``seconds``; return the publication stamps [ns]."""
+    stamps = []
+    start = time.monotonic()
+    n = int(seconds * rate)
+    for i in range(n):
+        due = start + i / rate
+        while True:
+            left = due - time.monotonic()
+            if left <= 0:
+                break
+            rclpy.spin_once(node, timeout_sec=min(left, 0.002))
+        # forward all the time; the y axis sweeps so that every message changes rho
+        y = 0.6 + 0.3 * math.sin(2.0 * math.pi * i / 97.0) if moving else 0.8
+        msg = Joy(axes=[0.0, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+                  buttons=[1 if b == ENABLE else 0 for b in range(11)])
+        now = node.get_clock().now()
+        msg.header.stamp = now.to_msg()
+        pub.publish(msg)
+        stamps.append(now.nanoseconds)
+    return stamps
+
+
+def spin_for(node, seconds):
+    """Spin ``node`` for ``seconds``."""
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.01)
+
+
+def latencies(joy_stamps, rec):
+    """
+    Return the Joy-to-pressure latency [ms] of every Joy, and how many were superseded.
+
+    A Joy's pressures are those of the first gait step whose command is that Joy's or a
+    newer one (a Joy superseded before any step ran is answered by its successor's).
+    gait/state carries the command stamp as float seconds (about 0.2 us resolution).
+    """
+    pressure_src = [s for s, _ in rec.pressure]
+    # (source time of the step's gait/state, of the previous one, command stamp)
+    steps = [(src, prev, command) for (prev, _), (src, command) in zip(rec.state, rec.state[1:])
+             if command > 0]
+    out, superseded = [], 0
+    k = 0
+    for stamp in joy_stamps:
+        while k < len(steps) and steps[k][2] < stamp - 5_000:
+            k += 1
+        if k == len(steps):
+            break
+        src, prev, command = steps[k]
+        superseded += abs(command - stamp) >= 5_000
+        # the pressure message of that step: published after the previous step's state
+        # and before this step's
+        i = bisect.bisect_right(pressure_src, src) - 1
+        if i >= 0 and pressure_src[i] > prev:
+            out.append((rec.pressure[i][1] - stamp) * 1e-6)
+    return np.array(out), superseded
+
+
+def cpu_seconds(procs):
+    """Return user + system CPU seconds of each process by name."""
+    return {name: sum(p.cpu_times()[:2]) for name, p in procs.items()}
+
+
+def cpu_percent(before, after, wall):
+    """Return the CPU use [% of one core] of each process over ``wall`` seconds."""
+    return {name: 100.0 * (after[name] - before[name]) / wall for name in before}
+
+
+def stats(values):
+    """Return median, p99 and max of ``values``."""
+    return {'median': float(np.median(values)), 'p99': float(np.percentile(values, 99)),
+            'max': float(np.max(values)), 'n': int(len(values))}
+
+
+def main(argv=None):
+    """Run both phases, print the figures, return 1 if a goal is missed."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--seconds', type=float, default=60.0, help='per phase (default 60)')
+    parser.add_argument('--rate', type=float, default=100.0, help='Joy rate in phase 1 [Hz]')
+    parser.add_argument('--rt', action='store_true',
+                        help='run the nodes under chrt --fifo 10 (needs the privilege)')
+    parser.add_argument('--json', type=Path, help='also write the figures here')
+    args = parser.parse_args(argv)
+    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(150, 229)))
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    ns = f'/bench{os.getpid()}'
+    tmp = Path(tempfile.mkdtemp(prefix='bench-teleop-'))
+    params = ['--params-file', str(CONFIG / 'tetrabot.yaml'),
+              '--params-file', str(CONFIG / 'teleop.yaml')]
+    procs, logs = {}, []
+    load = os.getloadavg()
+    for name in ('gait_generator', 'joystick_mapper'):
+        log = open(tmp / f'{name}.log', 'wb')
+        logs.append(log)
+        prefix = ['chrt', '--fifo', '10'] if args.rt else []
+        procs[name] = subprocess.Popen([*prefix, executable(name), '--ros-args', '-r',
+                                        f'__ns:={ns}', *params],
+                                       stdout=log, stderr=subprocess.STDOUT)
+    rclpy.init()
+    node = rclpy.create_node('bench_teleop')
+    pub = node.create_publisher(Joy, f'{ns}/joy', 10)
+    rec = Recorder(node, ns)
+    ps = {name: psutil.Process(p.pid) for name, p in procs.items()}
+    ps['bench (3rd process)'] = psutil.Process()
+    figures = {}
+    try:
+        deadline = time.monotonic() + 30
+        while (pub.get_subscription_count() == 0 or not rec.state) and \
+                time.monotonic() < deadline:
+            rclpy.spin_once(node, timeout_sec=0.05)
+        if not rec.state:
+            raise SystemExit(f'the nodes did not come up; logs in {tmp}')
+        run_joy(node, pub, 2.0, args.rate, True)       # warm-up, not measured
+        spin_for(node, 1.0)
+        for phase, moving in (('latency', True), ('jitter', False)):
+            mark_s = len(rec.step_stamps)
+            before, t0 = cpu_seconds(ps), time.monotonic()
+            stamps = run_joy(node, pub, args.seconds, args.rate if moving else 20.0, moving)
+            wall = time.monotonic() - t0
+            after = cpu_seconds(ps)
+            spin_for(node, 0.5)
+            cpu = cpu_percent(before, after, wall)
+            if moving:
+                lat, superseded = latencies(stamps, rec)
+                figures['latency_ms'] = stats(lat)
+                figures['latency_ms']['joy_sent'] = len(stamps)
+                figures['latency_ms']['superseded'] = superseded
+                figures['cpu_percent_latency_phase'] = cpu
+            else:
+                steps = np.diff(np.array(rec.step_stamps[mark_s + 100:]))   # past the change
+                period = 1.0 / 100.0
+                figures['timer_jitter_ms'] = stats(np.abs(steps - period) * 1e3)
+                arrivals = np.diff(np.array(rec.limb_arrivals[mark_s + 100:])) * 1e-9
+                figures['arrival_jitter_ms'] = stats(np.abs(arrivals - period) * 1e3)
+                figures['steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
+                figures['cpu_percent_jitter_phase'] = cpu
+    finally:
+        for p in procs.values():
+            p.send_signal(signal.SIGINT)
+        for p in procs.values():
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        node.destroy_node()
+        rclpy.shutdown()
+        for log in logs:
+            log.close()
+    lat, jit = figures['latency_ms'], figures['timer_jitter_ms']
+    print(f'load average before/after: {load[0]:.2f} / {os.getloadavg()[0]:.2f} on '
+          f'{os.cpu_count()} cores; nodes {"SCHED_FIFO 10" if args.rt else "normal priority"}')
+    print(f'Joy -> pressure/command at a 3rd process, Joy at {args.rate:g} Hz for '
+          f'{args.seconds:g} s: {lat["n"]} of {lat["joy_sent"]} measured '
+          f'({lat["superseded"]} answered by a newer Joy); median '
+          f'{lat["median"]:.2f} ms, p99 {lat["p99"]:.2f} ms, max {lat["max"]:.2f} ms '
+          f'(goal p99 < 5 ms)')
+    print(f'gait timer at 100 Hz over {args.seconds:g} s: |interval - 10 ms| median '
+          f'{jit["median"]:.3f} ms, p99 {jit["p99"]:.3f} ms, max {jit["max"]:.3f} ms '
+          f'(goal p99 < 1 ms); {figures["steps_per_s"]:.2f} steps/s')
+    arr = figures['arrival_jitter_ms']
+    print(f'arrival intervals at the 3rd process: median {arr["median"]:.3f} ms, '
+          f'p99 {arr["p99"]:.3f} ms')
+    for phase in ('latency', 'jitter'):
+        cpu = figures[f'cpu_percent_{phase}_phase']
+        print(f'CPU, {phase} phase (% of one core): ' +
+              ', '.join(f'{name} {value:.1f}' for name, value in cpu.items()))
+    if args.json:
+        args.json.write_text(json.dumps(figures, indent=2))
+    return 0 if lat['p99'] < 5.0 and jit['p99'] < 1.0 else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())
