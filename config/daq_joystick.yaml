@@ -1,6 +1,6 @@
 # Parameters of daq_joystick: --ros-args --params-file config/daq_joystick.yaml
 # axis = (volts - centre_v) / span_v, held in [-1, 1]; the trimpots give 1..5 V.
-daq_joystick:
+/**/daq_joystick:
   ros__parameters:
     source: mock                  # nidaqmx (the console's PCI-6221) | mock
     rate_hz: 50.0

@@ -1,6 +1,6 @@
 # Parameters of pressure_driver: --ros-args --params-file config/driver.yaml
 # Pressures in bar as the names say; topics carry pascals (1 bar = 1e5 Pa).
-pressure_driver:
+/**/pressure_driver:
   ros__parameters:
     backend: mock                 # mock | nidaqmx | can
     executor: events              # events (rclpy EventsExecutor) | single

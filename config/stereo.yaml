@@ -2,7 +2,7 @@
 # --params-file config/stereo.yaml (and the same for stereo_depth).
 # Calibration files: a path, file:// or package:// URL; a relative name not found
 # from the working directory is looked up in the package's config folder.
-stereo_camera:
+/**/stereo_camera:
   ros__parameters:
     device: '0'                 # OpenCV index or /dev/videoN
     video_file: ''              # replay a side-by-side video instead (demos, tests)
@@ -20,7 +20,7 @@ stereo_camera:
     loop: true                  # replay video_file again at its end
     reopen_period: 1.0          # s between attempts to reopen a lost camera
 
-stereo_depth:
+/**/stereo_depth:
   ros__parameters:
     camera: stereo              # input: stereo/{left,right}/{image_raw,camera_info}
     # camera_limbs: [limb1/stereo, limb2/stereo, limb3/stereo, limb4/stereo]
