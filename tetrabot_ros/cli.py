@@ -14,6 +14,7 @@ SUBCOMMANDS = (
     'tetrabot_ros.gait_cli',
     'tetrabot_ros.vision.calibrate',
     'tetrabot_ros.bag.cli',
+    'tetrabot_ros.demo',
 )
 
 

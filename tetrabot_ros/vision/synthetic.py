@@ -8,11 +8,14 @@ baseline 60 mm, lens distortion, slightly different lenses, small misalignment).
 """
 
 import dataclasses
+from pathlib import Path
 
 import cv2
 import numpy as np
 
-from .calibration import Board  # noqa: F401 (re-exported for scene builders)
+from .calibration import Board, rectify_pair  # noqa: F401 (Board: re-exported for scene builders)
+from .camera_info import write_calibration
+from .frames import side_by_side
 
 
 def rotation(rx=0.0, ry=0.0, rz=0.0):
@@ -237,3 +240,26 @@ def write_video(path, frames, fps=60.0, codecs=('FFV1', 'MJPG')):
             writer.release()
             return fourcc
     raise OSError(f'OpenCV cannot write a video to {path}')
+
+
+def write_rig(folder, frames=30, fps=30.0, seed=0):
+    """
+    Write a rendered stereo rig to ``folder``: its exact calibration and a video.
+
+    The box scene seen by :func:`hotpet_pair`, rectified as a calibration would be,
+    saved as ``left.yaml``/``right.yaml`` (camera_calibration_parsers format) and
+    ``scene.avi`` (``frames`` side-by-side frames). Return the three paths by name.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    left, right = hotpet_pair()
+    calibration = rectify_pair(left.k, left.d, right.k, right.d, left.size, right.rotation,
+                               right.translation, 'rig')
+    paths = {side: folder / f'{side}.yaml' for side in ('left', 'right')}
+    for side, cal in zip(('left', 'right'), calibration):
+        write_calibration(paths[side], cal)
+    planes = box_scene(seed)
+    frame = side_by_side(*(render(c, planes) for c in (left, right)))
+    paths['video'] = folder / 'scene.avi'
+    write_video(paths['video'], [frame] * frames, fps=fps)
+    return paths

@@ -1,0 +1,202 @@
+"""
+Write MCAP bags as rosbag2's MCAP storage plugin writes them.
+
+Layout (mcap.dev spec, ``ros2`` profile; rosbag2_storage_mcap ``mcap_storage.cpp``):
+header profile ``ros2``; one schema per type (name ``pkg/msg/Type``, encoding
+``ros2msg``, the full definition text); one channel per topic (message encoding
+``cdr``, metadata ``offered_qos_profiles`` and ``topic_type_hash``); messages with
+log time = receive time and publish time = send time; a metadata record
+``rosbag2`` with ``serialized_metadata``; and the summary (schemas, channels,
+statistics, chunk and metadata indexes). A bag directory ``NAME/`` holds
+``NAME_0.mcap`` and ``metadata.yaml`` (version 9), as ``ros2 bag record -s mcap``.
+"""
+
+from dataclasses import dataclass, field
+import os
+from pathlib import Path
+import time
+
+from tetrabot_ros.bag.metadata import bag_info, dump_info, write_metadata_yaml
+from tetrabot_ros.bag.msgdefs import message_definition, normalize_type, type_description_hash
+from tetrabot_ros.bag.qos import dump_profiles, normalize_profile
+
+COMPRESSIONS = ('zstd', 'lz4', 'none')
+
+
+@dataclass
+class TopicInfo:
+    """One topic of a bag: what rosbag2 calls TopicMetadata, plus its message count."""
+
+    name: str
+    msg_type: str
+    serialization_format: str = 'cdr'
+    qos_profiles: list = field(default_factory=list)
+    type_hash: str = ''
+    definition: str = ''
+    definition_encoding: str = 'ros2msg'
+    message_count: int = 0
+
+
+def default_bag_name(now=None):
+    """``rosbag2_YYYY_MM_DD-HH_MM_SS``, the name ``ros2 bag record`` gives a new bag."""
+    return time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.localtime(now))
+
+
+def _library_name():
+    from importlib.metadata import PackageNotFoundError, version
+    try:
+        mcap_version = version('mcap')
+    except PackageNotFoundError:  # pragma: no cover - mcap is imported below anyway
+        mcap_version = '?'
+    return f'tetrabot_ros (mcap-python/{mcap_version})'
+
+
+class BagWriter:
+    """
+    Record messages (already CDR-serialized) into an MCAP bag.
+
+    ``path`` is a bag directory to create (it must not exist or be empty), which
+    gets ``<name>_0.mcap`` and ``metadata.yaml``; or a path ending in ``.mcap``,
+    written alone (its metadata is only in the file's ``rosbag2`` record).
+    ``compression`` is ``zstd``, ``lz4`` or ``none`` (per chunk). Use as a
+    context manager or call :meth:`close`; until then the summary, the
+    ``rosbag2`` record and ``metadata.yaml`` are not written, but every chunk
+    already flushed can be read back by :func:`tetrabot_ros.bag.open_bag`.
+    """
+
+    def __init__(self, path, compression='zstd', chunk_size=1024 * 1024, search_paths=None,
+                 ros_distro=None, custom_data=None):
+        from mcap.well_known import Profile
+        from mcap.writer import CompressionType, Writer
+
+        if compression not in COMPRESSIONS:
+            raise ValueError(f'compression must be one of {COMPRESSIONS}, not {compression!r}')
+        path = Path(path)
+        if path.suffix == '.mcap':
+            self.directory = None
+            self.mcap_path = path
+            if path.exists():
+                raise FileExistsError(f'{path} already exists')
+            path.parent.mkdir(parents=True, exist_ok=True)
+        else:
+            if path.exists() and (not path.is_dir() or any(path.iterdir())):
+                raise FileExistsError(f'output folder {path} already exists and is not empty')
+            path.mkdir(parents=True, exist_ok=True)
+            self.directory = path
+            self.mcap_path = path / f'{path.name}_0.mcap'
+        self._search_paths = search_paths
+        self._ros_distro = ros_distro
+        self._custom_data = custom_data
+        self._stream = open(self.mcap_path, 'xb')
+        kind = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                'none': CompressionType.NONE}[compression]
+        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=kind)
+        self._writer.start(profile=Profile.ROS2, library=_library_name())
+        self.topics = {}
+        self._channels = {}
+        self._schemas = {}
+        self._sequence = {}
+        self.start_ns = None
+        self.end_ns = None
+        self.closed = False
+        self.info = None
+
+    @property
+    def message_count(self):
+        """Messages written so far."""
+        return sum(t.message_count for t in self.topics.values())
+
+    def add_topic(self, name, msg_type, qos_profiles=(), type_hash=None, definition=None,
+                  definition_encoding='ros2msg', serialization_format='cdr'):
+        """
+        Add a topic (an MCAP channel, and the type's schema if new); returns its TopicInfo.
+
+        ``msg_type`` is ``pkg/msg/Type``. ``qos_profiles`` are the publishers' offered
+        profiles (dicts, see :mod:`tetrabot_ros.bag.qos`). Without ``definition`` the
+        definition text is built from the installed ``.msg`` files (DefinitionNotFound
+        if there are none; pass ``definition=''`` to store the type without one,
+        as rosbag2 does for types it cannot find). ``type_hash`` defaults to the
+        hash rosidl installed for the type, if any.
+        """
+        self._check_open()
+        if name in self.topics:
+            raise ValueError(f'topic {name} was already added')
+        msg_type = normalize_type(msg_type)
+        if msg_type not in self._schemas:
+            if definition is None:
+                definition_encoding, definition = message_definition(msg_type, self._search_paths)
+            elif definition == '':
+                definition_encoding = 'unknown'
+            schema_id = self._writer.register_schema(
+                name=msg_type, encoding=definition_encoding, data=definition.encode('utf-8'))
+            self._schemas[msg_type] = (schema_id, definition_encoding, definition)
+        schema_id, definition_encoding, definition = self._schemas[msg_type]
+        if type_hash is None:
+            type_hash = type_description_hash(msg_type, self._search_paths)
+        profiles = [normalize_profile(p) for p in qos_profiles]
+        self._channels[name] = self._writer.register_channel(
+            topic=name, message_encoding=serialization_format, schema_id=schema_id,
+            metadata={'offered_qos_profiles': dump_profiles(profiles),
+                      'topic_type_hash': type_hash})
+        info = TopicInfo(name, msg_type, serialization_format, profiles, type_hash, definition,
+                         definition_encoding)
+        self.topics[name] = info
+        self._sequence[name] = 0
+        return info
+
+    def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=None):
+        """Write one serialized message; ``log_time_ns`` is the receive time (ns since epoch)."""
+        self._check_open()
+        try:
+            channel = self._channels[topic]
+        except KeyError:
+            raise KeyError(f'topic {topic} was not added to the bag') from None
+        log_time_ns = int(log_time_ns)
+        if sequence is None:
+            sequence = self._sequence[topic]
+        self._sequence[topic] = sequence + 1
+        self._writer.add_message(
+            channel_id=channel, log_time=log_time_ns, data=bytes(data),
+            publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
+            sequence=sequence & 0xFFFFFFFF)
+        self.topics[topic].message_count += 1
+        if self.start_ns is None or log_time_ns < self.start_ns:
+            self.start_ns = log_time_ns
+        if self.end_ns is None or log_time_ns > self.end_ns:
+            self.end_ns = log_time_ns
+
+    def flush(self):
+        """End the chunk in progress and push it to the file, so a crash cannot lose it."""
+        self._check_open()
+        flush = getattr(self._writer, 'flush', None)  # mcap >= 1.2
+        if flush is not None:
+            flush()
+        self._stream.flush()
+
+    def close(self):
+        """Write the ``rosbag2`` record, the summary and ``metadata.yaml``; return the info."""
+        if self.closed:
+            return self.info
+        relative = [self.mcap_path.name]
+        info = bag_info(list(self.topics.values()), relative, self.start_ns or 0,
+                        self.end_ns or 0, self._ros_distro, self._custom_data)
+        self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_info(info)})
+        self._writer.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+        self.closed = True
+        if self.directory is not None:
+            write_metadata_yaml(self.directory, info)
+        self.info = info
+        return info
+
+    def _check_open(self):
+        if self.closed:
+            raise ValueError('the bag is closed')
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()

@@ -1,0 +1,204 @@
+"""
+``tetrabot demo``: the whole teleop graph on the mock backend, driven by a bundled session.
+
+Starts the nodes of :mod:`tetrabot_ros.graph` (as ``launch/teleop.launch.py`` does,
+with the same config files) plus ``daq_joystick`` playing the bundled joystick
+session and, unless ``--no-depth``, the depth pipeline on a rendered stereo clip;
+records everything with ``tetrabot record``; then prints a summary and draws a
+picture from the bag.
+"""
+
+import os
+from pathlib import Path
+import random
+import signal
+import subprocess
+import sys
+import time
+
+#: Topics the demo records (relative: the graph runs in the demo's namespace).
+RECORDED = ('joy', 'gait/command', 'gait/state', 'pressure/command', 'pressure/measured',
+            'limb_states', 'orientation', 'estop', 'obstacle_range', '/diagnostics')
+
+SESSION = Path(__file__).resolve().parent / 'data' / 'demo_session.csv'
+
+
+def register(subparsers):
+    """Add the ``demo`` subcommand."""
+    p = subparsers.add_parser('demo', help='run the whole teleop graph on the mock backend',
+                              description=__doc__.strip().splitlines()[0])
+    p.add_argument('--out', default='tetrabot_demo', help='output folder (default %(default)s)')
+    p.add_argument('--seconds', type=float, help='how long to run (default: the session)')
+    p.add_argument('--session', default=str(SESSION),
+                   help='joystick session CSV (t,vx,vy,switch; default: the bundled one)')
+    p.add_argument('--no-depth', action='store_true', help='leave out the depth pipeline')
+    p.set_defaults(func=run)
+
+
+def session_length(path):
+    """Return the time of the session file's last row [s]."""
+    last = 0.0
+    for line in Path(path).read_text().splitlines():
+        head = line.split(',')[0].strip()
+        if head and not head.startswith('#') and head != 't':
+            last = float(head)
+    return last
+
+
+def write_overrides(path, session, record_path, rig):
+    """Write the demo's parameter overrides (loaded after the graph's own files)."""
+    lines = ['/**/daq_joystick:', '  ros__parameters:', '    source: mock',
+             f"    mock.file: '{session}'",
+             '/**/pressure_driver:', '  ros__parameters:', '    backend: mock',
+             f"    mock.record_path: '{record_path}'"]
+    if rig:
+        lines += ['/**/stereo_camera:', '  ros__parameters:', f"    video_file: '{rig['video']}'",
+                  f"    left_calibration: '{rig['left']}'",
+                  f"    right_calibration: '{rig['right']}'", '    fps: 30.0']
+    Path(path).write_text('\n'.join(lines) + '\n')
+
+
+def executable(name):
+    """Return the path of one of our console scripts (next to this interpreter first)."""
+    here = Path(sys.executable).parent / name
+    return str(here) if here.exists() else name
+
+
+def run(args):
+    """Run the demo and return the exit status."""
+    from . import graph
+    from .params import default_config_path
+
+    out = Path(args.out).resolve()
+    logs = out / 'logs'
+    logs.mkdir(parents=True, exist_ok=True)
+    seconds = args.seconds or session_length(args.session) + 1.0
+    depth = not args.no_depth
+    env = dict(os.environ, PYTHONUNBUFFERED='1', RCUTILS_COLORIZED_OUTPUT='0')
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('ROS_DOMAIN_ID', str(random.randint(100, 199)))
+    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
+    namespace = 'tetrabot_demo'
+    rig = None
+    if depth:
+        from .vision.synthetic import write_rig
+        print('rendering the stereo clip ...', flush=True)
+        rig = write_rig(out / 'stereo')
+    record_path = out / 'regulator_writes.csv'
+    record_path.unlink(missing_ok=True)
+    overrides = out / 'demo_params.yaml'
+    write_overrides(overrides, Path(args.session).resolve(), record_path, rig)
+    bag = out / 'bag'
+    if bag.exists():
+        for f in bag.iterdir():
+            f.unlink()
+        bag.rmdir()
+
+    config_dir = default_config_path().parent
+    procs = []
+
+    def start(name, argv):
+        log = open(logs / f'{name}.log', 'wb')
+        procs.append((name, subprocess.Popen(argv, env=env, stdout=log, stderr=subprocess.STDOUT,
+                                             start_new_session=True), log))
+
+    start('record', [executable('tetrabot'), 'record', '-o', str(bag),
+                     *[t if t.startswith('/') else f'/{namespace}/{t}' for t in RECORDED]])
+    nodes = graph.enabled({'daq_joystick': True, 'depth': depth})
+    for exe in [n for n in nodes if n != 'daq_joystick'] + ['daq_joystick']:
+        files = graph.params_files(exe, config_dir, daq_joystick=True) + [str(overrides)]
+        ros_args = ['--ros-args', '-r', f'__ns:=/{namespace}']
+        for f in files:
+            ros_args += ['--params-file', f]
+        if exe == 'daq_joystick':
+            time.sleep(2.0)   # let the graph connect before the session starts
+        start(exe, [executable(exe), *ros_args])
+    print(f'started {", ".join(nodes)} and the recorder in /{namespace} '
+          f'(ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}); logs in {logs}', flush=True)
+    try:
+        status = watch(procs, seconds, namespace, depth)
+    finally:
+        stop(procs)
+    if status:
+        return status
+    summary = summarize(bag, record_path, out / 'demo.png')
+    (out / 'summary.txt').write_text(summary + '\n')
+    print(summary)
+    print(f'bag: {bag}  picture: {out / "demo.png"}  summary: {out / "summary.txt"}')
+    return 0
+
+
+def watch(procs, seconds, namespace, depth):
+    """Show progress until ``seconds`` have passed; return 1 if a process died."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState, Range
+
+    from .gait import Mode
+
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('demo_progress', namespace=namespace, context=context)
+    seen = {'mode': None, 'orientation': None, 'depth': 0}
+
+    def on_state(msg):
+        values = dict(zip(msg.name, msg.position))
+        seen['mode'] = list(Mode)[int(values.get('mode', 0))].value
+        seen['orientation'] = int(values.get('orientation', 0))
+
+    node.create_subscription(JointState, 'gait/state', on_state, 10)
+    node.create_subscription(Range, 'obstacle_range',
+                             lambda _: seen.__setitem__('depth', seen['depth'] + 1),
+                             qos_profile_sensor_data)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    start = time.monotonic()
+    tty = sys.stdout.isatty()
+    shown = -1.0
+    status = 0
+    try:
+        while (elapsed := time.monotonic() - start) < seconds:
+            executor.spin_once(timeout_sec=0.1)
+            dead = [name for name, p, _ in procs if p.poll() is not None]
+            if dead:
+                print(f'\n{", ".join(dead)} stopped early; see its log', file=sys.stderr)
+                status = 1
+                break
+            if elapsed - shown < (0.25 if tty else 5.0):
+                continue
+            shown = elapsed
+            done = int(30 * elapsed / seconds)
+            line = (f'[{"#" * done}{"." * (30 - done)}] {elapsed:5.1f}/{seconds:.0f} s  '
+                    f'mode {seen["mode"] or "-":<10} orientation {seen["orientation"]}')
+            if depth:
+                line += f'  depth frames {seen["depth"]}'
+            print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
+        if tty:
+            print()
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+    return status
+
+
+def stop(procs):
+    """Stop the nodes (SIGINT, the driver leaves the safe state), then the recorder."""
+    for group in ([p for p in procs if p[0] != 'record'], [p for p in procs if p[0] == 'record']):
+        for _, proc, _ in group:
+            if proc.poll() is None:
+                proc.send_signal(signal.SIGINT)
+        for _, proc, log in group:
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+            log.close()
+
+
+def summarize(bag, record_path, picture):
+    """Return the summary text of a demo bag, and draw its picture."""
+    from .demo_report import report
+    return report(bag, record_path, picture)

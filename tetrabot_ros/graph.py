@@ -1,0 +1,47 @@
+"""
+The teleop graph: which nodes run, with which parameter files and switches.
+
+One table for ``launch/teleop.launch.py`` and ``tetrabot demo``, so both start the
+same nodes with the same configuration. Parameter files are names in the package's
+``config/`` folder (or absolute paths); every node loads ``tetrabot.yaml`` first.
+"""
+
+from pathlib import Path
+
+#: (executable, its params files after tetrabot.yaml, the switch enabling it or None).
+NODES = (
+    ('daq_joystick', ('daq_joystick.yaml',), 'daq_joystick'),
+    ('joystick_mapper', ('teleop.yaml',), None),
+    ('gait_generator', ('teleop.yaml',), None),
+    ('pressure_driver', ('driver.yaml',), 'driver'),
+    ('robot_markers', (), 'markers'),
+    ('stereo_camera', ('stereo.yaml',), 'depth'),
+    ('stereo_depth', ('stereo.yaml',), 'depth'),
+)
+
+#: Default of each switch.
+SWITCHES = {'daq_joystick': False, 'driver': True, 'markers': True, 'depth': False}
+
+#: Mapper settings for the DAQ console's joystick (one push switch: remap), layered
+#: after teleop.yaml when daq_joystick is on.
+DAQ_MAPPER_CONFIG = 'daq_console.yaml'
+
+
+def enabled(switches=None):
+    """Return the executables that run with ``switches`` (missing ones take SWITCHES)."""
+    on = dict(SWITCHES, **(switches or {}))
+    return [exe for exe, _, switch in NODES if switch is None or on[switch]]
+
+
+def params_files(executable, config_dir, teleop_config='teleop.yaml', daq_joystick=False):
+    """Return the params-file paths of ``executable``, in load order."""
+    files = ['tetrabot.yaml']
+    for exe, own, _ in NODES:
+        if exe == executable:
+            files += [teleop_config if name == 'teleop.yaml' else name for name in own]
+            break
+    else:
+        raise ValueError(f'{executable!r} is not a node of the teleop graph')
+    if executable == 'joystick_mapper' and daq_joystick:
+        files.append(DAQ_MAPPER_CONFIG)
+    return [str(Path(config_dir, name)) for name in files]
