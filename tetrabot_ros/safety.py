@@ -23,6 +23,7 @@ import math
 import numpy as np
 
 from .hardware.channels import channel_name, CHANNELS
+from .pressure import PA_PER_BAR
 
 
 class State(enum.Enum):
@@ -81,8 +82,8 @@ def validate(values, limits, channels=CHANNELS):
     out = np.flatnonzero((arr < limits.min_pa) | (arr > limits.max_pa))
     if out.size:
         i = out[0]
-        raise Refused('range', f'{channel_name(i)} = {arr[i] / 1e5:.4g} bar outside '
-                      f'[{limits.min_pa / 1e5:.4g}, {limits.max_pa / 1e5:.4g}] bar')
+        raise Refused('range', f'{channel_name(i)} = {arr[i] / PA_PER_BAR:.4g} bar outside '
+                      f'[{limits.min_pa / PA_PER_BAR:.4g}, {limits.max_pa / PA_PER_BAR:.4g}] bar')
     return arr
 
 

@@ -29,9 +29,9 @@ from .messages import pressure_msg, pressures_from_msg
 from ..hardware import (backend_class, BackendError, BackendUnavailable, ChannelMap,
                         create_backend, LinkLost, load_channel_map)
 from ..hardware.channels import channel_name, CHANNELS
+from ..pressure import PA_PER_BAR
 from ..safety import Limits, Refused, State, Supervisor, TrackingMonitor
 
-BAR = 1e5
 PARAMS = {
     'backend': ('mock', 'regulator backend: mock, nidaqmx or can'),
     'executor': ('events', 'rclpy executor: events (C++ EventsExecutor, about half the CPU '
@@ -67,9 +67,11 @@ class PressureDriverNode(Node):
             if p['executor'] not in ('events', 'single'):
                 raise ValueError(f'executor must be events or single, not {p["executor"]!r}')
             self.limits = Limits(
-                min_pa=p['min_pressure_bar'] * BAR, max_pa=p['max_pressure_bar'] * BAR,
-                slew_pa_per_s=p['slew_rate_bar_per_s'] * BAR,
-                command_timeout_s=p['command_timeout'], safe_pa=p['safe_pressure_bar'] * BAR)
+                min_pa=p['min_pressure_bar'] * PA_PER_BAR,
+                max_pa=p['max_pressure_bar'] * PA_PER_BAR,
+                slew_pa_per_s=p['slew_rate_bar_per_s'] * PA_PER_BAR,
+                command_timeout_s=p['command_timeout'],
+                safe_pa=p['safe_pressure_bar'] * PA_PER_BAR)
             channel_map = (load_channel_map(p['channels_file']) if p['channels_file']
                            else ChannelMap.default())
             options = declare_params(self, {
@@ -89,7 +91,7 @@ class PressureDriverNode(Node):
         self._last_log = ('', 0.0)
         self._reported = (0, 0, 0)
         self.sup = Supervisor(self.limits, time.monotonic())
-        self.tracking = TrackingMonitor(p['tracking_tolerance_bar'] * BAR,
+        self.tracking = TrackingMonitor(p['tracking_tolerance_bar'] * PA_PER_BAR,
                                         p['tracking_timeout'])
         try:
             self.backend.write(self.sup.output)
@@ -218,7 +220,7 @@ class PressureDriverNode(Node):
         try:
             self.backend.write(self.sup.go_safe())
             self.get_logger().info(
-                f'shutdown: wrote the safe state ({self.limits.safe_pa / BAR:g} bar)')
+                f'shutdown: wrote the safe state ({self.limits.safe_pa / PA_PER_BAR:g} bar)')
         except BackendError as err:
             self.get_logger().error(f'shutdown: could not write the safe state: {err}')
         finally:
