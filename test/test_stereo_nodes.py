@@ -12,9 +12,7 @@ rclpy = pytest.importorskip('rclpy')
 from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,  # noqa: E402
                        ReliabilityPolicy)
 from tetrabot_ros.vision import synthetic  # noqa: E402
-from tetrabot_ros.vision.calibration import rectify_pair  # noqa: E402
-from tetrabot_ros.vision.camera_info import write_calibration  # noqa: E402
-from tetrabot_ros.vision.frames import image_array, image_fields, side_by_side  # noqa: E402
+from tetrabot_ros.vision.frames import image_array, image_fields  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 NEAR_BOX = 0.55  # m, fills the centre of synthetic.box_scene()
@@ -24,19 +22,10 @@ NEAR_BOX = 0.55  # m, fills the centre of synthetic.box_scene()
 def rig(tmp_path_factory):
     """Write the ideal calibration of the rendered pair and a video of the box scene."""
     folder = tmp_path_factory.mktemp('rig')
-    left, right = synthetic.hotpet_pair()
-    calibration = rectify_pair(left.k, left.d, right.k, right.d, left.size, right.rotation,
-                               right.translation, 'rig')
-    paths = {side: str(write_calibration(folder / f'{side}.yaml', c))
-             for side, c in zip(('left', 'right'), calibration)}
-    planes = synthetic.box_scene()
-    frame = side_by_side(*(synthetic.render(c, planes) for c in (left, right)))
-    paths['video'] = str(folder / 'scene.avi')
-    synthetic.write_video(paths['video'], [frame] * 30, fps=30)
-    paths['short'] = str(folder / 'short.avi')
-    synthetic.write_video(paths['short'], [frame] * 5, fps=30)
-    paths['frame'] = frame
-    paths['calibration'] = calibration
+    paths = synthetic.write_rig(folder, frames=30, fps=30)
+    paths = dict(paths, left=str(paths['left']), right=str(paths['right']),
+                 video=str(paths['video']), short=str(folder / 'short.avi'))
+    synthetic.write_video(paths['short'], [paths['frame']] * 5, fps=30)
     return paths
 
 

@@ -248,7 +248,8 @@ def write_rig(folder, frames=30, fps=30.0, seed=0):
 
     The box scene seen by :func:`hotpet_pair`, rectified as a calibration would be,
     saved as ``left.yaml``/``right.yaml`` (camera_calibration_parsers format) and
-    ``scene.avi`` (``frames`` side-by-side frames). Return the three paths by name.
+    ``scene.avi`` (``frames`` side-by-side frames). Return the three paths by name,
+    with the rendered side-by-side ``frame`` and the ``calibration`` pair.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -262,4 +263,4 @@ def write_rig(folder, frames=30, fps=30.0, seed=0):
     frame = side_by_side(*(render(c, planes) for c in (left, right)))
     paths['video'] = folder / 'scene.avi'
     write_video(paths['video'], [frame] * frames, fps=fps)
-    return paths
+    return dict(paths, frame=frame, calibration=calibration)
