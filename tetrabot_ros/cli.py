@@ -15,6 +15,7 @@ SUBCOMMANDS = (
     'tetrabot_ros.vision.calibrate',
     'tetrabot_ros.bag.cli',
     'tetrabot_ros.demo',
+    'tetrabot_ros.offline_cli',
 )
 
 

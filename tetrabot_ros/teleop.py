@@ -23,13 +23,21 @@ import numpy as np
 
 from .gait import GaitCommand, Mode
 from .joystick import command_from_sigma, sigma_from_axis
-from .kinematics import orientation_for, top_limb_from_up
+from .kinematics import orientation_for, orientations, ROLES, top_limb_from_up
 
 #: Modes in the order their index travels on ``gait/command`` and ``gait/state``.
 MODES = tuple(Mode)
 
 #: Named values of a ``gait/command`` message (sensor_msgs/JointState ``name``).
 COMMAND_NAMES = ('mode', 'rho_left', 'rho_right', 'sigma_x', 'sigma_y', 'estop')
+
+#: Named values of ``gait/state`` (see :func:`state_values`).
+STATE_NAMES = ('mode', 'orientation', 'requested_orientation', 'remapping',
+               'self_correcting', 'estop') + tuple('rho_' + r for r in ROLES) + (
+               'saturated', 'limited', 'command_stamp')
+
+#: Joint names of ``limb_states`` (see :func:`limb_positions`).
+LIMB_STATE_NAMES = tuple(f'limb{k}_{q}' for k in (1, 2, 3, 4) for q in ('theta', 'phi'))
 
 #: Meaning of every model parameter (config/tetrabot.yaml), for parameter descriptors.
 MODEL_PARAM_DESCRIPTIONS = {
@@ -493,6 +501,31 @@ def orientation_keeping_front(top_limb, front_limb=None):
     if front_limb is not None and front_limb != top_limb:
         return orientation_for(top_limb, front_limb)
     return orientation_for(top_limb)
+
+
+def next_orientation(orientation):
+    """Return the orientation after ``orientation`` of the 12 (``remap_next``), wrapping."""
+    every = orientations()
+    return every[(orientation.index + 1) % len(every)]
+
+
+def limb_positions(out):
+    """Return the ``limb_states`` positions of a GaitOutput, in LIMB_STATE_NAMES order."""
+    return np.column_stack((out.theta, out.phi)).ravel().tolist()
+
+
+def state_values(out, gait, requested, self_correcting, estop, command_stamp):
+    """
+    Return the ``gait/state`` values of one step, in :data:`STATE_NAMES` order.
+
+    ``out`` is the step's GaitOutput, ``gait`` the Gait, ``requested`` the requested
+    Orientation, ``estop`` whether an e-stop is latched, ``command_stamp`` [s] the
+    header stamp of the command followed (0 if none).
+    """
+    return [float(MODES.index(out.mode)), float(gait.orientation.index),
+            float(requested.index), float(gait.remapping), float(self_correcting),
+            float(estop), *(float(r) for r in out.rho), float(out.saturated),
+            float(out.limited), float(command_stamp)]
 
 
 def orientation_json(orientation):

@@ -26,7 +26,6 @@ Parameters: the model's (config/tetrabot.yaml, read-only) and rate_hz, command_t
 
 import sys
 
-import numpy as np
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 import rclpy
@@ -43,7 +42,7 @@ from . import ConfigError, run_node
 from .messages import pressure_msg
 from .. import teleop
 from ..gait import Gait, Mode
-from ..kinematics import G_MAX, orientation_for, orientations, ROLES
+from ..kinematics import G_MAX, orientation_for, ROLES
 from ..params import load_params, ModelParams, names, ParamError
 from ..pressure import PA_PER_BAR
 
@@ -53,13 +52,11 @@ COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-#: Named values of ``gait/state``.
-STATE_NAMES = ('mode', 'orientation', 'requested_orientation', 'remapping',
-               'self_correcting', 'estop') + tuple('rho_' + r for r in ROLES) + (
-               'saturated', 'limited', 'command_stamp')
+#: Named values of ``gait/state`` (defined in the core, tetrabot_ros.teleop).
+STATE_NAMES = teleop.STATE_NAMES
 
 #: Joint names of ``limb_states``.
-LIMB_STATE_NAMES = tuple(f'limb{k}_{q}' for k in (1, 2, 3, 4) for q in ('theta', 'phi'))
+LIMB_STATE_NAMES = teleop.LIMB_STATE_NAMES
 
 
 def descriptor(description, lo=None, hi=None, read_only=False, step=None):
@@ -320,7 +317,7 @@ class GaitGeneratorNode(Node):
                 self._request(o)
 
     def _on_remap_next(self, request, response):
-        o = orientations()[(self.requested.index + 1) % len(orientations())]
+        o = teleop.next_orientation(self.requested)
         result = self._request(o)
         response.success = result.successful
         response.message = (f'remapping to orientation {o.index} (top limb {o.top_limb}, '
@@ -365,16 +362,12 @@ class GaitGeneratorNode(Node):
         self._t_last_step = t
         stamp = rclpy.time.Time(nanoseconds=int(round(t * 1e9))).to_msg()
         self.pub_pressure.publish(pressure_msg(out.pressures * PA_PER_BAR))
-        limbs = JointState(name=list(LIMB_STATE_NAMES),
-                           position=np.column_stack((out.theta, out.phi)).ravel().tolist())
+        limbs = JointState(name=list(LIMB_STATE_NAMES), position=teleop.limb_positions(out))
         limbs.header.stamp = stamp
         self.pub_limbs.publish(limbs)
-        state = JointState(name=list(STATE_NAMES), position=[
-            float(teleop.MODES.index(out.mode)), float(self.gait.orientation.index),
-            float(self.requested.index), float(self.gait.remapping),
-            float(self.correction.active), float(self.selector.estop_source is not None),
-            *(float(r) for r in out.rho), float(out.saturated), float(out.limited),
-            self._stamps.get(source, 0.0)])
+        state = JointState(name=list(STATE_NAMES), position=teleop.state_values(
+            out, self.gait, self.requested, self.correction.active,
+            self.selector.estop_source is not None, self._stamps.get(source, 0.0)))
         state.header.stamp = stamp
         self.pub_state.publish(state)
         if self.gait.orientation is not self._published_orientation:

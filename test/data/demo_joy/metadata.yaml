@@ -1,0 +1,44 @@
+rosbag2_bagfile_information:
+  version: 9
+  storage_identifier: mcap
+  duration:
+    nanoseconds: 27636013140
+  starting_time:
+    nanoseconds_since_epoch: 1797177808995516510
+  message_count: 1381
+  topics_with_message_count:
+  - topic_metadata:
+      name: /tetrabot_demo/joy
+      type: sensor_msgs/msg/Joy
+      serialization_format: cdr
+      offered_qos_profiles:
+      - history: unknown
+        depth: 0
+        reliability: reliable
+        durability: volatile
+        deadline:
+          sec: 9223372036
+          nsec: 854775807
+        lifespan:
+          sec: 9223372036
+          nsec: 854775807
+        liveliness: automatic
+        liveliness_lease_duration:
+          sec: 9223372036
+          nsec: 854775807
+        avoid_ros_namespace_conventions: false
+      type_description_hash: RIHS01_0d356c79cad3401e35ffeb75a96a96e08be3ef896b8b83841d73e890989372c5
+    message_count: 1381
+  compression_format: ''
+  compression_mode: ''
+  relative_file_paths:
+  - demo_joy_0.mcap
+  files:
+  - path: demo_joy_0.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1797177808995516510
+    duration:
+      nanoseconds: 27636013140
+    message_count: 1381
+  custom_data: null
+  ros_distro: jazzy

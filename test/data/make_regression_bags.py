@@ -1,0 +1,79 @@
+"""
+Make the regression bags in test/data from a run of ``tetrabot demo --no-depth``.
+
+Usage: .venv/bin/python test/data/make_regression_bags.py [--demo DIR] [--out test/data]
+
+Runs the demo (the teleop graph on the mock backend, daq_joystick playing the bundled
+session: every gait and a topple remap, recorded with ``tetrabot record``) unless
+``--demo`` names the output folder of an earlier run, then writes, with our BagWriter:
+
+* ``demo_joy``: the recorded ``joy`` inputs (CDR as received, log times kept);
+* ``demo_live``: the graph's recorded outputs (gait/command, gait/state,
+  pressure/command, limb_states, orientation, estop, /diagnostics);
+* ``demo_expected``: ``tetrabot offline`` of demo_joy with the graph's params files.
+"""
+
+import argparse
+from pathlib import Path
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+from tetrabot_ros import offline
+from tetrabot_ros.bag import BagWriter, open_bag
+
+HERE = Path(__file__).resolve().parent
+LIVE = ('gait/command', 'gait/state', 'pressure/command', 'limb_states', 'orientation',
+        'estop', '/diagnostics')
+
+
+def copy_topics(source, target, wanted):
+    """Copy the topics ``wanted`` (full names) of bag ``source`` into a new bag ``target``."""
+    reader = open_bag(source)
+    with BagWriter(target) as bag:
+        for name in wanted:
+            info = reader.topics[name]
+            bag.add_topic(name, info.msg_type, qos_profiles=info.qos_profiles,
+                          type_hash=info.type_hash, definition=info.definition,
+                          definition_encoding=info.definition_encoding)
+        for topic, _, data, log_ns in reader.messages(topics=list(wanted)):
+            bag.write(topic, data, log_ns)
+    if reader.problems:
+        raise SystemExit(f'{source}: {reader.problems}')
+
+
+def main(argv=None):
+    """Make the bags; return the exit status."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--demo', help='output folder of an earlier tetrabot demo run')
+    parser.add_argument('--out', default=str(HERE), help='where to write (default %(default)s)')
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+    with tempfile.TemporaryDirectory() as tmp:
+        demo = Path(args.demo) if args.demo else Path(tmp) / 'demo'
+        if not args.demo:
+            tetrabot = Path(sys.executable).parent / 'tetrabot'
+            subprocess.run([str(tetrabot), 'demo', '--no-depth', '--out', str(demo)],
+                           check=True)
+        recorded = demo / 'bag'
+        joy = offline.joy_topic(recorded)
+        namespace = joy.rpartition('/')[0]
+        for name in ('demo_joy', 'demo_live', 'demo_expected'):
+            shutil.rmtree(out / name, ignore_errors=True)
+        copy_topics(recorded, out / 'demo_joy', [joy])
+        copy_topics(recorded, out / 'demo_live',
+                    [t if t.startswith('/') else f'{namespace}/{t}' for t in LIVE])
+    outputs = offline.run_offline(offline.read_joy(out / 'demo_joy'),
+                                  offline.OfflineConfig.graph())
+    offline.write_outputs(outputs, out / 'demo_expected', namespace,
+                          custom_data={'numpy': np.__version__})
+    for name in ('demo_joy', 'demo_live', 'demo_expected'):
+        size = sum(f.stat().st_size for f in (out / name).iterdir())
+        print(f'{out / name}: {size / 1024:.0f} KiB')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
