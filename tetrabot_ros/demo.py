@@ -104,19 +104,22 @@ def run(args):
 
     start('record', [executable('tetrabot'), 'record', '-o', str(bag),
                      *[t if t.startswith('/') else f'/{namespace}/{t}' for t in RECORDED]])
-    nodes = graph.enabled({'daq_joystick': True, 'depth': depth})
-    for exe in [n for n in nodes if n != 'daq_joystick'] + ['daq_joystick']:
+
+    def start_node(exe):
         files = graph.params_files(exe, config_dir, daq_joystick=True) + [str(overrides)]
         ros_args = ['--ros-args', '-r', f'__ns:=/{namespace}']
         for f in files:
             ros_args += ['--params-file', f]
-        if exe == 'daq_joystick':
-            time.sleep(2.0)   # let the graph connect before the session starts
         start(exe, [executable(exe), *ros_args])
+
+    nodes = graph.enabled({'daq_joystick': True, 'depth': depth})
+    for exe in nodes:
+        if exe != 'daq_joystick':
+            start_node(exe)
     print(f'started {", ".join(nodes)} and the recorder in /{namespace} '
           f'(ROS_DOMAIN_ID {env["ROS_DOMAIN_ID"]}); logs in {logs}', flush=True)
     try:
-        status = watch(procs, seconds, namespace, depth)
+        status = watch(procs, seconds, namespace, depth, lambda: start_node('daq_joystick'))
     finally:
         stop(procs)
     if status:
@@ -128,8 +131,14 @@ def run(args):
     return 0
 
 
-def watch(procs, seconds, namespace, depth):
-    """Show progress until ``seconds`` have passed; return 1 if a process died."""
+def watch(procs, seconds, namespace, depth, start_joystick):
+    """
+    Start the joystick once the graph listens, then show progress for ``seconds``.
+
+    The session starts once the mapper subscribes ``joy``, the gait generator runs and
+    the recorder records (the session opens with 2 s of stop, time enough for the
+    recorder to find ``joy``). Return 1 if a process died.
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.qos import qos_profile_sensor_data
@@ -153,6 +162,12 @@ def watch(procs, seconds, namespace, depth):
                              qos_profile_sensor_data)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and not (   # mapper on joy, recorder on gait/state
+            node.count_subscribers(f'/{namespace}/joy') >= 1 and seen['mode'] is not None
+            and node.count_subscribers(f'/{namespace}/gait/state') >= 2):
+        executor.spin_once(timeout_sec=0.1)
+    start_joystick()
     start = time.monotonic()
     tty = sys.stdout.isatty()
     shown = -1.0
