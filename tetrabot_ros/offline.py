@@ -32,16 +32,14 @@ live recording against an offline one with timing tolerances (see the README,
 from dataclasses import dataclass, field, fields
 import fnmatch
 import json
-from pathlib import Path
 
 import numpy as np
-import yaml
 
 from . import teleop
 from .gait import Gait, GaitCommand, Mode
 from .hardware.channels import CHANNELS, LIMBS, MUSCLES
 from .kinematics import lengths_from_config, orientation_for, orientations
-from .params import ModelParams, names, ParamError
+from .params import ModelParams, names, ParamError, read_params_file
 from .pressure import PA_PER_BAR, PressureMap
 
 #: Defaults of the parameters the offline mode uses, as the nodes declare them.
@@ -77,13 +75,7 @@ def node_parameters(files, node):
     """
     values = {}
     for path in files:
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-        except (OSError, yaml.YAMLError) as err:
-            raise ParamError(f'cannot read parameter file {path}: {err}') from err
-        if not isinstance(data, dict):
-            raise ParamError(f'{path}: expected a mapping at the top level')
-        for key, section in data.items():
+        for key, section in read_params_file(path).items():
             key = str(key)
             full = key if key.startswith('/') else '/' + key
             pattern = full.replace('/**', '/*')

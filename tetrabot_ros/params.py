@@ -109,14 +109,20 @@ def default_config_path():
                      ', '.join(str(p) for p in candidates))
 
 
-def read_mapping(path):
-    """Return the ``ros__parameters`` mapping of a params file (``/**`` section first)."""
+def read_params_file(path):
+    """Return the top-level mapping of a ROS params file; raise ParamError saying why not."""
     try:
         data = yaml.safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as err:
         raise ParamError(f'cannot read parameter file {path}: {err}') from err
     if not isinstance(data, dict):
         raise ParamError(f'{path}: expected a mapping at the top level')
+    return data
+
+
+def read_mapping(path):
+    """Return the ``ros__parameters`` mapping of a params file (``/**`` section first)."""
+    data = read_params_file(path)
     values = {}
     for section in data.values():
         if isinstance(section, dict) and isinstance(section.get('ros__parameters'), dict):
