@@ -151,11 +151,18 @@ class Probe:
     def mode(self):
         return MODES[int(self.state()['mode'])] if self.states else None
 
-    def steady(self, mode, n=5):
-        """Whether the last ``n`` states show ``mode`` with unchanging radii, no remap."""
-        if len(self.states) < n:
+    def steady(self, mode, n=5, after=None):
+        """
+        Whether the last ``n`` states show ``mode`` with unchanging radii, no remap.
+
+        With ``after`` (s, the test node's clock), only states following a command
+        stamped at or after it count: a new stick position within the same mode.
+        """
+        states = self.states if after is None else [
+            s for s in self.states if s['command_stamp'] >= after]
+        if len(states) < n:
             return False
-        last = self.states[-n:]
+        last = states[-n:]
         rho = [[s['rho_' + r] for r in k.ROLES] for s in last]
         return (all(MODES[int(s['mode'])] is mode and not s['remapping'] for s in last)
                 and np.ptp(rho, axis=0).max() == 0.0)
@@ -277,8 +284,9 @@ def test_joy_sequence_drives_the_gait(start_node, ros_node, tmp_path, ns):
                                ('left', (0.6, 1.0), Mode.FORWARD),
                                ('right_in_place', (-1.0, 0.0), Mode.TURN_RIGHT),
                                ('backward', (0.0, -1.0), Mode.BACKWARD)):
+        switched = ros_node.get_clock().now().nanoseconds * 1e-9
         probe.joy = (joy_axes(x, y), joy_buttons(ENABLE))
-        probe.until(lambda: probe.steady(mode), what=f'{name}: steady {mode}')
+        probe.until(lambda: probe.steady(mode, after=switched), what=f'{name}: steady {mode}')
         records[name] = probe.record_cycle()
         assert probe.mode() is mode
     probe.joy = (joy_axes(0.0, 0.0), joy_buttons(ENABLE))
