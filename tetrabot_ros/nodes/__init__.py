@@ -61,31 +61,71 @@ def run_node(make_node, argv=None, doc=''):
     return status
 
 
+def descriptor(description, lo=None, hi=None, read_only=False, step=None):
+    """Return a ParameterDescriptor with a floating-point or integer range if given."""
+    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+
+    d = ParameterDescriptor(description=description, read_only=read_only)
+    if lo is not None:
+        if isinstance(lo, int) and isinstance(hi, int):
+            d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=step or 1)]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
+                                                         step=float(step or 0.0))]
+    return d
+
+
+def declare(node, specs):
+    """
+    Declare ``specs`` ({name: (default, descriptor)}) and return {name: value}.
+
+    The default fixes the type. A value of the wrong type or out of range (from a
+    params file or ``-p``) raises ConfigError.
+    """
+    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
+
+    values = {}
+    for name, (default, desc) in specs.items():
+        try:
+            values[name] = node.declare_parameter(name, default, desc).value
+        except InvalidParameterTypeException:
+            raise ConfigError(f'parameter {name} must be of type {type(default).__name__}'
+                              f' (e.g. {default!r})') from None
+        except InvalidParameterValueException:
+            bounds = [(r.from_value, r.to_value) for r in
+                      (*desc.floating_point_range, *desc.integer_range)]
+            raise ConfigError(f'parameter {name} must lie in {list(bounds[0])}') from None
+    return values
+
+
 def declare_params(node, specs):
     """
     Declare read-only parameters and return their values by name.
 
     ``specs`` maps a name to ``(default, description)`` or ``(default, description,
-    (low, high))``; the default fixes the type. A value of the wrong type or out
-    of range (from a params file or ``-p``) raises ConfigError.
+    (low, high))``; the default fixes the type (and that of the bounds).
     """
-    from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-    from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
-
-    values = {}
+    typed = {}
     for name, (default, description, *bounds) in specs.items():
-        descriptor = ParameterDescriptor(description=description, read_only=True)
-        if bounds and isinstance(default, float):
-            descriptor.floating_point_range = [
-                FloatingPointRange(from_value=float(bounds[0][0]), to_value=float(bounds[0][1]))]
-        elif bounds:
-            descriptor.integer_range = [
-                IntegerRange(from_value=int(bounds[0][0]), to_value=int(bounds[0][1]), step=1)]
-        try:
-            values[name] = node.declare_parameter(name, default, descriptor).value
-        except InvalidParameterTypeException:
-            raise ConfigError(f'parameter {name} must be of type {type(default).__name__}'
-                              f' (e.g. {default!r})') from None
-        except InvalidParameterValueException:
-            raise ConfigError(f'parameter {name} must lie in {list(bounds[0])}') from None
-    return values
+        lo, hi = (type(default)(b) for b in bounds[0]) if bounds else (None, None)
+        typed[name] = (default, descriptor(description, lo, hi, read_only=True))
+    return declare(node, typed)
+
+
+def declare_model_parameters(node):
+    """Declare the model parameters (read-only, defaults from load_params); return ModelParams."""
+    from ..params import load_params, ModelParams, names, ParamError
+    from ..teleop import MODEL_PARAM_DESCRIPTIONS
+
+    try:
+        defaults = load_params()
+    except ParamError as err:
+        raise ConfigError(str(err)) from err
+    specs = {n: (getattr(defaults, n), descriptor(MODEL_PARAM_DESCRIPTIONS.get(
+                 n, 'model parameter (config/tetrabot.yaml)'), read_only=True))
+             for n in names()}
+    values = declare(node, specs)
+    try:
+        return ModelParams(**values)
+    except ParamError as err:
+        raise ConfigError(str(err)) from err

@@ -26,84 +26,27 @@ Parameters: the model's (config/tetrabot.yaml, read-only) and rate_hz, command_t
 
 import sys
 
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import SetParametersResult
 import rclpy
-from rclpy.exceptions import InvalidParameterTypeException, InvalidParameterValueException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
-from . import ConfigError, run_node
-from .messages import pressure_msg
+from . import ConfigError, declare, declare_model_parameters, descriptor, run_node
+from .messages import COMMAND_QOS, LATCHED_QOS, pressure_msg
 from .. import teleop
 from ..gait import Gait, Mode
 from ..kinematics import G_MAX, orientation_for, ROLES
-from ..params import load_params, ModelParams, names, ParamError
 from ..pressure import PA_PER_BAR
-
-#: Reliable, keep last 10: every command and output topic.
-COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-#: Reliable, transient local, depth 1: the latched ``orientation`` topic.
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 #: Named values of ``gait/state`` (defined in the core, tetrabot_ros.teleop).
 STATE_NAMES = teleop.STATE_NAMES
 
 #: Joint names of ``limb_states``.
 LIMB_STATE_NAMES = teleop.LIMB_STATE_NAMES
-
-
-def descriptor(description, lo=None, hi=None, read_only=False, step=None):
-    """Return a ParameterDescriptor with a floating-point or integer range if given."""
-    d = ParameterDescriptor(description=description, read_only=read_only)
-    if lo is not None:
-        if isinstance(lo, int) and isinstance(hi, int):
-            d.integer_range = [IntegerRange(from_value=lo, to_value=hi, step=step or 1)]
-        else:
-            d.floating_point_range = [FloatingPointRange(from_value=float(lo), to_value=float(hi),
-                                                         step=float(step or 0.0))]
-    return d
-
-
-def declare(node, specs):
-    """
-    Declare ``specs`` ({name: (default, descriptor)}) and return {name: value}.
-
-    A value of the wrong type or out of range in a params file raises ConfigError.
-    """
-    values = {}
-    for name, (default, desc) in specs.items():
-        try:
-            values[name] = node.declare_parameter(name, default, desc).value
-        except InvalidParameterTypeException as err:
-            raise ConfigError(f'parameter {name!r}: {err} (default {default!r}; write floats '
-                              'with a decimal point)') from err
-        except InvalidParameterValueException as err:
-            raise ConfigError(f'parameter {name!r}: {err}') from err
-    return values
-
-
-def declare_model_parameters(node):
-    """Declare the model parameters (read-only, defaults from load_params); return ModelParams."""
-    try:
-        defaults = load_params()
-    except ParamError as err:
-        raise ConfigError(str(err)) from err
-    specs = {n: (getattr(defaults, n),
-                 descriptor(teleop.MODEL_PARAM_DESCRIPTIONS.get(
-                     n, 'model parameter (config/tetrabot.yaml)'), read_only=True))
-             for n in names()}
-    values = declare(node, specs)
-    try:
-        return ModelParams(**values)
-    except ParamError as err:
-        raise ConfigError(str(err)) from err
 
 
 class GaitGeneratorNode(Node):

@@ -32,8 +32,8 @@ from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
-from . import ConfigError, run_node
-from .gait_generator import COMMAND_QOS, declare, declare_model_parameters, descriptor
+from . import ConfigError, declare, declare_model_parameters, descriptor, run_node
+from .messages import COMMAND_QOS
 from .. import teleop
 
 #: Parameters that make up the JoyMap.

@@ -3,12 +3,20 @@ Build and parse the 12-channel pressure messages (``pressure/command``, ``pressu
 
 std_msgs/Float64MultiArray, values in pascals, physical channel order
 ``3 * (limb - 1) + (muscle - 1)``, labelled layout ``limb`` (size 4, stride 12)
-x ``muscle`` (size 3, stride 3), ``data_offset = 0``.
+x ``muscle`` (size 3, stride 3), ``data_offset = 0``. Also the QoS profiles that
+the command and latched topics of the graph share.
 """
 
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
 from ..hardware.channels import CHANNELS, LIMBS, MUSCLES
+
+#: Reliable, keep last 10: command and output topics (pressure/command, gait/command, ...).
+COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+#: Reliable, transient local, depth 1: latched topics (``orientation``).
+LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 _SHAPE = [('limb', LIMBS, CHANNELS), ('muscle', MUSCLES, MUSCLES)]
 

@@ -25,7 +25,7 @@ from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from . import ConfigError, declare_params, run_node
-from .messages import pressure_msg, pressures_from_msg
+from .messages import COMMAND_QOS, pressure_msg, pressures_from_msg
 from ..hardware import (backend_class, BackendError, BackendUnavailable, ChannelMap,
                         create_backend, LinkLost, load_channel_map)
 from ..hardware.channels import channel_name, CHANNELS
@@ -99,14 +99,13 @@ class PressureDriverNode(Node):
             self.backend.close()
             raise ConfigError(f'pressure_driver: the first write failed: {err}') from None
 
-        reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.measured_pub = self.create_publisher(Float64MultiArray, 'pressure/measured',
-                                                  reliable)
-        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', reliable)
+                                                  COMMAND_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
         self.create_subscription(
             Float64MultiArray, 'pressure/command', self._on_command,
             QoSProfile(depth=p['command_depth'], reliability=ReliabilityPolicy.RELIABLE))
-        self.create_subscription(Bool, 'estop', self._on_estop_topic, reliable)
+        self.create_subscription(Bool, 'estop', self._on_estop_topic, COMMAND_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_service)
         self.create_service(Trigger, '~/reset', self._on_reset_service)
         self.create_timer(1.0 / p['rate_hz'], self._on_tick)

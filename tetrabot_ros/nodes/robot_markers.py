@@ -24,11 +24,11 @@ import sys
 from geometry_msgs.msg import Point
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
 from . import ConfigError, run_node
+from .messages import COMMAND_QOS
 from ..kinematics import robot_centrelines
 from ..params import load_params, ParamError
 
@@ -66,9 +66,8 @@ class RobotMarkersNode(Node):
             'limb_length', default_length, ParameterDescriptor(description='L [m]')).value
         if self.points < 2 or self.width <= 0.0 or self.limb_length <= 0.0:
             raise ConfigError('points must be >= 2, limb_width and limb_length > 0')
-        qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
         self.pub = self.create_publisher(MarkerArray, 'robot_markers', 1)
-        self.create_subscription(JointState, 'limb_states', self._on_limbs, qos)
+        self.create_subscription(JointState, 'limb_states', self._on_limbs, COMMAND_QOS)
 
     def _on_limbs(self, msg):
         try:

@@ -32,13 +32,13 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
                               ParameterUninitializedException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,
-                       ReliabilityPolicy)
+from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, Range, RegionOfInterest
 from std_msgs.msg import String
 from stereo_msgs.msg import DisparityImage
 
 from . import ConfigError, run_node
+from .messages import LATCHED_QOS
 from ..vision.camera_info import CameraCalibration
 from ..vision.camera_select import camera_for_orientation, check_camera_limbs, ROLES
 from ..vision.depth import MatcherParams, RangeParams, RANGES, StereoDepth
@@ -65,8 +65,6 @@ OTHER_SPECS = {  # parameter: (default, description[, (from, to, step)])
     'queue_size': (5, 'incomplete stamp sets kept while pairing left and right', (1, 100, 1)),
 }
 SENSOR_QOS = qos_profile_sensor_data
-LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 def calibration_from_info(info):
