@@ -213,8 +213,9 @@ def test_signal_writes_the_safe_state_before_exit(start_node, ros_node, tmp_path
 
 
 def test_backend_loss_writes_the_safe_state_and_exits(start_node, ros_node, tmp_path):
+    # 150 writes at rate_hz 50: 3 s, time for discovery and the climb to 2 bar first
     proc, record = start_driver(start_node, tmp_path, **{'mock.fault': 'link_lost',
-                                                         'mock.fault_after': 30})
+                                                         'mock.fault_after': 150})
     probe = Probe(ros_node, proc)
     probe.hold([2e5] * 12, lambda: proc.proc.poll() is not None, timeout=15)
     assert proc.wait(timeout=10) == 1, proc.output()
