@@ -23,6 +23,19 @@ def test_eq1_and_eq2_invert_each_other(theta, phi):
     assert math.cos(theta2 - theta) == pytest.approx(1.0, abs=1e-9) or phi < 1e-6
 
 
+@given(st.floats(-1e3, 1e3))
+def test_wrap_angle_keeps_the_direction_in_minus_pi_to_pi(a):
+    w = k.wrap_angle(a)
+    assert -math.pi <= w <= math.pi
+    assert math.cos(w) == pytest.approx(math.cos(a), abs=1e-9)
+    assert math.sin(w) == pytest.approx(math.sin(a), abs=1e-9)
+
+
+def test_wrap_angle_is_vectorised():
+    assert np.allclose(k.wrap_angle([math.pi, -math.pi, 3 * math.pi / 2]),
+                       [-math.pi, -math.pi, -math.pi / 2])
+
+
 @given(st.floats(-0.1, 0.1), st.floats(-0.1, 0.1))
 @settings(max_examples=300)
 def test_fk_of_ik_hits_the_target(x, y):

@@ -669,5 +669,6 @@ def test_sim_time_drives_the_timer_and_the_phase(start_node, ros_node, tmp_path,
     assert np.median(np.diff(t)) == pytest.approx(0.01, abs=1e-3)   # 100 Hz of sim time
     model = Gait(P)
     expected = [model.evaluate(command, ti) for ti in t]
-    assert np.allclose(theta, [e.theta for e in expected], atol=1e-9)
+    # theta = +pi and -pi are the same plane; rounding may land a sample on either side
+    assert np.allclose(k.wrap_angle(theta - [e.theta for e in expected]), 0.0, atol=1e-9)
     assert np.allclose(phi, [e.phi for e in expected], atol=1e-12)

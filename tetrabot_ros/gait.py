@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .kinematics import lengths_from_config, orientations, phi_from_radius
+from .kinematics import lengths_from_config, orientations, phi_from_radius, wrap_angle
 from .pressure import PressureMap
 
 
@@ -213,7 +213,7 @@ class Gait:
         theta_role = np.where(rho > 0.0, np.arctan2(y, x), 0.0)     # eq (8a)
         phi_role = self._phi(rho)                                   # eq (8b)
         # role j's target is theta - psi_j for the physical limb playing it (see Orientation)
-        theta = np.remainder(theta_role[order] - psi + np.pi, 2.0 * np.pi) - np.pi
+        theta = wrap_angle(theta_role[order] - psi)
         phi = phi_role[order]
         lengths = lengths_from_config(theta, phi, p.muscle_radius)  # eq (1)
         pressures = self.pressure_map(lengths.reshape(12))

@@ -46,6 +46,11 @@ def _sinc(u):
     return np.sinc(np.asarray(u, dtype=float) / np.pi)
 
 
+def wrap_angle(a):
+    """Return ``a`` [rad] wrapped into [-pi, pi]; theta = pi and -pi are one bending plane."""
+    return _out(np.remainder(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi)
+
+
 def g(phi):
     """Return (1 - cos phi) / phi, the left side of eq (8b), exact at phi = 0."""
     phi = np.asarray(phi, dtype=float)

@@ -38,7 +38,7 @@ import numpy as np
 from . import teleop
 from .gait import Gait, GaitCommand, Mode
 from .hardware.channels import CHANNELS, LIMBS, MUSCLES
-from .kinematics import lengths_from_config, orientation_for, orientations
+from .kinematics import lengths_from_config, orientation_for, orientations, wrap_angle
 from .params import ModelParams, names, ParamError, read_params_file
 from .pressure import PA_PER_BAR, PressureMap
 
@@ -436,7 +436,7 @@ def compare_outputs(a, b, rtol=0.0):
             continue
         ok = close(x, y)
         if angular:
-            d = np.abs(np.remainder(x - y + np.pi, 2 * np.pi) - np.pi)
+            d = np.abs(wrap_angle(x - y))
             ok |= d <= rtol * np.pi
         if not ok.all():
             k, j = np.argwhere(~ok)[0]
