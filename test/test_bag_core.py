@@ -240,8 +240,10 @@ def test_open_bag_reads_directory_file_and_topics(tmp_path):
     assert (info.msg_type, info.message_count, info.serialization_format) == (JOINTS, 5, 'cdr')
     assert info.qos_profiles[0]['reliability'] == 'best_effort'
     assert info.definition == definition(JOINTS)
-    topic, msg_type, data, log_time = next(iter(reader.messages(topics=['/joints'])))
-    assert (topic, msg_type, data, log_time) == ('/joints', JOINTS, written[1][1], written[1][2])
+    topic, msg_type, data, log_time, publish_time = next(iter(reader.messages(
+        topics=['/joints'])))
+    assert (topic, msg_type, data, log_time, publish_time) == (
+        '/joints', JOINTS, written[1][1], written[1][2], written[1][2] - 500)
     assert [m.log_time_ns for m in reader.messages(start_time_ns=T0 + 30_000_000)] == [
         t for _, _, t in written if t >= T0 + 30_000_000]
 

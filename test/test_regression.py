@@ -25,8 +25,8 @@ from tetrabot_ros.pressure import PA_PER_BAR
 DATA = Path(__file__).resolve().parent / 'data'
 BAGS = ('demo_joy', 'demo_live', 'demo_expected')
 NAMESPACE = '/tetrabot_demo'
-#: (mode, orientation) segments of the bundled session as recorded (its first rows,
-#: stop, were recorded before the joystick was seen, so the inputs start moving).
+#: (mode, orientation) segments of the bundled session (tetrabot_ros/data/demo_session.csv)
+#: as recorded: its 2 s of stop at the start, every gait, the remap and the stop at the end.
 SEGMENTS = [('stop', 0), ('forward', 0), ('turn_right', 0), ('backward', 0), ('stop', 0),
             ('stop', 1), ('forward', 1), ('turn_left', 1), ('stop', 1)]
 
@@ -76,7 +76,7 @@ def test_expectation_shows_every_gait_and_the_remap(expected, config):
     assert [(s.mode.value, s.orientation) for s in segs] == SEGMENTS
     # the session holds each moving gait for 3 s or more, stops for 1 s and more
     assert all(s.duration > 2.0 for s in segs if s.mode.value != 'stop')
-    assert [s.duration > 0.9 for s in segs[1:]] == [True] * (len(segs) - 1)
+    assert [s.duration > 0.9 for s in segs] == [True] * len(segs)   # the start is recorded
     # remap: requested (push switch) while stopped, so it switches at the next tick
     requested = expected.column('requested_orientation')
     assert sorted(set(requested)) == [0.0, 1.0] and np.all(np.diff(requested) >= 0)
@@ -106,6 +106,34 @@ def test_stored_live_run_is_within_tolerance(expected, config):
     live = offline.read_outputs(DATA / 'demo_live')
     assert offline.check_pairing(live, config.model) == []
     assert offline.compare_live(live, expected, config.model) == []
+
+
+def test_ticks_pair_by_publish_time_when_topics_start_and_stop_apart(tmp_path, expected,
+                                                                     config):
+    """A recording whose topics begin and end on different steps, and lost a message."""
+    from tetrabot_ros.bag import BagWriter
+
+    source = open_bag(DATA / 'demo_expected')
+    tick_topics = [f'{NAMESPACE}/{name}' for name in offline.TICK_TOPICS]
+    by_topic = {t: [m for m in source.messages(topics=[t])] for t in tick_topics}
+    drop = {(tick_topics[0], 0), (tick_topics[1], len(expected.ticks_ns) - 1),
+            (tick_topics[2], 1000)}   # pressure's first, limbs' last, one state mid-way
+    with BagWriter(tmp_path / 'shifted') as bag:
+        for t in tick_topics:
+            info = source.topics[t]
+            bag.add_topic(t, info.msg_type, qos_profiles=info.qos_profiles,
+                          definition=info.definition)
+        for order, t in enumerate(tick_topics):
+            for i, m in enumerate(by_topic[t]):
+                if (t, i) not in drop:   # received late and out of order, published in order
+                    bag.write(t, m.data, m.log_time_ns + 5_000_000 * (2 - order),
+                              m.log_time_ns + 1000 * order)
+    shifted = offline.read_outputs(tmp_path / 'shifted', NAMESPACE)
+    keep = np.setdiff1d(np.arange(len(expected.ticks_ns)), [0, 1000, len(expected.ticks_ns) - 1])
+    assert np.array_equal(shifted.ticks_ns, expected.ticks_ns[keep])
+    assert np.array_equal(shifted.pressure_pa, expected.pressure_pa[keep])
+    assert np.array_equal(shifted.limbs, expected.limbs[keep])
+    assert offline.check_pairing(shifted, config.model) == []
 
 
 @pytest.mark.parametrize('change', [{'deadzone': 0.02}, {'rho_rate': 0.25},

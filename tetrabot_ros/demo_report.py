@@ -31,7 +31,7 @@ def load(bag):
     classes = {}
     out = defaultdict(list)
     t0 = None
-    for topic, type_name, data, log_time_ns in reader:
+    for topic, type_name, data, log_time_ns, _ in reader:
         cls = classes.get(type_name) or classes.setdefault(type_name, message_class(type_name))
         t0 = log_time_ns if t0 is None else t0
         name = topic if topic == '/diagnostics' else topic.split('/', 2)[-1]

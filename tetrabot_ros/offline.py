@@ -154,15 +154,20 @@ def decoders(reader):
     return out
 
 
-def read_messages(path, topics=None):
-    """Return {topic: [(log time ns, decoded message), ...]} of a bag (mcap-ros2-support)."""
+def read_messages(path, topics=None, publish_time=False):
+    """
+    Return {topic: [(log time ns, decoded message), ...]} of a bag (mcap-ros2-support).
+
+    With ``publish_time`` the items are (log time, publish time, message).
+    """
     from .bag import open_bag
 
     reader = open_bag(path)
     decode = decoders(reader)
     out = {}
-    for topic, _, data, log_ns in reader.messages(topics=topics):
-        out.setdefault(topic, []).append((log_ns, decode[topic](data)))
+    for topic, _, data, log_ns, publish_ns in reader.messages(topics=topics):
+        item = (log_ns, publish_ns) if publish_time else (log_ns,)
+        out.setdefault(topic, []).append(item + (decode[topic](data),))
     if reader.problems:
         raise ValueError(f'{path}: ' + '; '.join(str(p) for p in reader.problems))
     return out
@@ -369,9 +374,36 @@ def write_outputs(outputs, path, namespace='', compression='zstd', custom_data=N
     return path
 
 
+#: What gait_generator publishes on each step, in this order (nodes/gait_generator.py).
+TICK_TOPICS = ('pressure/command', 'limb_states', 'gait/state')
+
+
+def _paired_ticks(recorded):
+    """
+    Group the TICK_TOPICS messages [(log, publish, msg), ...] of each step; return 3 lists.
+
+    One step publishes the three in order, so sorted by publish time (the publisher's
+    source timestamp) a step is a run pressure, limbs, state. A recording that starts
+    or stops part-way through a step, or lost a message, leaves an incomplete run,
+    which is dropped; pairing by position would shift the topics against each other.
+    """
+    events = sorted((publish, order, i) for order, items in enumerate(recorded)
+                    for i, (_, publish, _) in enumerate(items))
+    ticks = ([], [], [])
+    j = 0
+    while j + 2 < len(events):
+        if tuple(e[1] for e in events[j:j + 3]) == (0, 1, 2):
+            for order, (_, _, i) in enumerate(events[j:j + 3]):
+                ticks[order].append(recorded[order][i][:1] + recorded[order][i][2:])
+            j += 3
+        else:
+            j += 1
+    return ticks
+
+
 def read_outputs(path, namespace=None):
     """Return the :class:`OfflineOutputs` stored in a bag (offline or recorded live)."""
-    msgs = read_messages(path)
+    msgs = read_messages(path, publish_time=True)
     if namespace is None:
         found = [t[:-len('/gait/state')] for t in msgs if t.endswith('/gait/state')]
         if len(found) != 1:
@@ -379,11 +411,10 @@ def read_outputs(path, namespace=None):
         namespace = found[0]
 
     def get(name):
-        return msgs.get(f'{namespace}/{name}', [])
+        return [(t, m) for t, _, m in msgs.get(f'{namespace}/{name}', [])]
 
-    states = get('gait/state')
-    limbs = get('limb_states')
-    pressures = get('pressure/command')
+    pressures, limbs, states = _paired_ticks(
+        [msgs.get(f'{namespace}/{name}', []) for name in TICK_TOPICS])
     for what, got, want in (('gait/state', [m.name for _, m in states[:1]],
                              list(teleop.STATE_NAMES)),
                             ('limb_states', [m.name for _, m in limbs[:1]],
@@ -394,11 +425,7 @@ def read_outputs(path, namespace=None):
         shape = tuple((d.label, d.size, d.stride) for d in m.layout.dim)
         if shape != PRESSURE_SHAPE or m.layout.data_offset != 0:
             raise ValueError(f'{path}: pressure/command layout {shape}')
-    # a recording may start part-way: the three topics come from the same steps, so the
-    # last n of each belong together (check_pairing tells if they do not)
-    n = min(len(states), len(limbs), len(pressures))
-    states, limbs, pressures = states[len(states) - n:], limbs[len(limbs) - n:], \
-        pressures[len(pressures) - n:]
+    n = len(states)
 
     def stamp(m):
         return m.header.stamp.sec * 10**9 + m.header.stamp.nanosec

@@ -38,8 +38,8 @@ def copy_topics(source, target, wanted):
             bag.add_topic(name, info.msg_type, qos_profiles=info.qos_profiles,
                           type_hash=info.type_hash, definition=info.definition,
                           definition_encoding=info.definition_encoding)
-        for topic, _, data, log_ns in reader.messages(topics=list(wanted)):
-            bag.write(topic, data, log_ns)
+        for topic, _, data, log_ns, publish_ns in reader.messages(topics=list(wanted)):
+            bag.write(topic, data, log_ns, publish_ns)
     if reader.problems:
         raise SystemExit(f'{source}: {reader.problems}')
 

@@ -10,7 +10,7 @@ loaded on first use, so importing ``tetrabot_ros.bag.cli`` stays light::
         bag.add_topic('/cmd', 'std_msgs/msg/Float64MultiArray', qos_profiles=[qos_profile()])
         bag.write('/cmd', cdr_bytes, log_time_ns)
     reader = open_bag('run1')                                # or a bare .mcap, or rosbag2's bags
-    for topic, type_name, data, log_time_ns in reader:
+    for topic, type_name, data, log_time_ns, publish_time_ns in reader:
         ...
     print(reader.problems)                                   # where a broken file broke
 """

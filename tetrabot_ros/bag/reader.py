@@ -37,12 +37,13 @@ _OPCODES = {0x01: 'header', 0x02: 'footer', 0x03: 'schema', 0x04: 'channel', 0x0
 
 
 class BagMessage(NamedTuple):
-    """One recorded message: the serialized (CDR) bytes and the receive time in ns."""
+    """One recorded message: the serialized (CDR) bytes, receive and publish times in ns."""
 
     topic: str
     msg_type: str
     data: bytes
     log_time_ns: int
+    publish_time_ns: int   # the publisher's source timestamp, as rosbag2 records it
 
 
 class BagProblem(NamedTuple):
@@ -320,7 +321,8 @@ class BagReader:
                     type_name = normalize_type(type_name)
                 except ValueError:
                     pass
-                return BagMessage(channel.topic, type_name, record.data, record.log_time)
+                return BagMessage(channel.topic, type_name, record.data, record.log_time,
+                                  record.publish_time)
             elif opcode == 0x0C and count:
                 record = parse(Metadata, body)
                 if record.name == 'rosbag2' and 'serialized_metadata' in record.metadata:

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 27636013140
+    nanoseconds: 29620032163
   starting_time:
-    nanoseconds_since_epoch: 1797177808995516510
-  message_count: 1381
+    nanoseconds_since_epoch: 1797181922923387135
+  message_count: 1482
   topics_with_message_count:
   - topic_metadata:
       name: /tetrabot_demo/joy
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0d356c79cad3401e35ffeb75a96a96e08be3ef896b8b83841d73e890989372c5
-    message_count: 1381
+    message_count: 1482
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -36,9 +36,9 @@ rosbag2_bagfile_information:
   files:
   - path: demo_joy_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797177808995516510
+      nanoseconds_since_epoch: 1797181922923387135
     duration:
-      nanoseconds: 27636013140
-    message_count: 1381
+      nanoseconds: 29620032163
+    message_count: 1482
   custom_data: null
   ros_distro: jazzy
