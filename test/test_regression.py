@@ -115,7 +115,7 @@ def test_ticks_pair_by_publish_time_when_topics_start_and_stop_apart(tmp_path, e
 
     source = open_bag(DATA / 'demo_expected')
     tick_topics = [f'{NAMESPACE}/{name}' for name in offline.TICK_TOPICS]
-    by_topic = {t: [m for m in source.messages(topics=[t])] for t in tick_topics}
+    by_topic = {t: list(source.messages(topics=[t])) for t in tick_topics}
     drop = {(tick_topics[0], 0), (tick_topics[1], len(expected.ticks_ns) - 1),
             (tick_topics[2], 1000)}   # pressure's first, limbs' last, one state mid-way
     with BagWriter(tmp_path / 'shifted') as bag:
