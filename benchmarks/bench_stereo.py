@@ -19,13 +19,13 @@ import argparse
 import os
 from pathlib import Path
 import subprocess
-import sys
 import tempfile
 import time
 
 import cv2
 import numpy as np
 
+from tetrabot_ros.processes import executable, stop_processes
 from tetrabot_ros.vision import synthetic
 from tetrabot_ros.vision.calibration import rectify_pair
 from tetrabot_ros.vision.camera_info import write_calibration
@@ -76,12 +76,6 @@ def bench_core(calibration, frame, frames, rounds=7):
           f'ratio {core_fps / bm_fps:.2f} (goal >= 0.8)')
     print(f'  median rounds: core {1 / np.median(times["core"]):.0f} fps, '
           f'StereoBM {1 / np.median(times["bm"]):.0f} fps')
-
-
-def executable(name):
-    """Return our console script next to the interpreter, or on PATH."""
-    here = Path(sys.executable).parent / name
-    return str(here) if here.exists() else name
 
 
 def cpu_seconds(procs):
@@ -145,9 +139,7 @@ def bench_dds(calibration, frame, seconds, warmup=3.0):
         finally:
             node.destroy_node()
             rclpy.shutdown()
-            for proc in procs:
-                proc.terminate()
-                proc.wait(timeout=10)
+            stop_processes(procs)
     window = sorted(s for s in camera_stamps if start <= s < end)
     if not window:
         print('DDS: no camera frames arrived; are the executables installed?')

@@ -24,8 +24,6 @@ import math
 import os
 from pathlib import Path
 import random
-import shutil
-import signal
 import subprocess
 import sys
 import tempfile
@@ -37,15 +35,11 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64MultiArray
+from tetrabot_ros.processes import executable, stop_processes
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 ENABLE = 4          # config/teleop.yaml: enable_button
-
-
-def executable(name):
-    """Return the path of one of our console scripts."""
-    return shutil.which(name, path=str(Path(sys.executable).parent)) or shutil.which(name)
 
 
 class Recorder:
@@ -211,13 +205,7 @@ def main(argv=None):
                 figures['steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
                 figures['cpu_percent_jitter_phase'] = cpu
     finally:
-        for p in procs.values():
-            p.send_signal(signal.SIGINT)
-        for p in procs.values():
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs.values())
         node.destroy_node()
         rclpy.shutdown()
         for log in logs:

@@ -2,13 +2,12 @@
 
 import os
 from pathlib import Path
-import shutil
 import signal
 import subprocess
-import sys
 import time
 
 import pytest
+from tetrabot_ros import processes
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
@@ -26,11 +25,8 @@ def pytest_configure(config):
 
 def executable(name):
     """Path of one of our console scripts, next to the running interpreter first."""
-    here = Path(sys.executable).parent / name
-    if here.exists():
-        return str(here)
-    found = shutil.which(name)
-    if not found:
+    found = processes.executable(name)
+    if not Path(found).is_file():
         pytest.fail(f'executable {name!r} not found; is the package installed?')
     return found
 
@@ -82,13 +78,7 @@ class NodeProcess:
 
     def stop(self):
         """Stop the process: SIGINT, then SIGKILL if it lingers."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout=5)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(timeout=5)
+        processes.stop_processes([self.proc], timeout=5)
         self._log.close()
 
 

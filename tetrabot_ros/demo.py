@@ -11,10 +11,11 @@ picture from the bag.
 import os
 from pathlib import Path
 import random
-import signal
 import subprocess
 import sys
 import time
+
+from .processes import executable, stop_processes
 
 #: Topics the demo records (relative: the graph runs in the demo's namespace).
 RECORDED = ('joy', 'gait/command', 'gait/state', 'pressure/command', 'pressure/measured',
@@ -56,12 +57,6 @@ def write_overrides(path, session, record_path, rig):
                   f"    left_calibration: '{rig['left']}'",
                   f"    right_calibration: '{rig['right']}'", '    fps: 30.0']
     Path(path).write_text('\n'.join(lines) + '\n')
-
-
-def executable(name):
-    """Return the path of one of our console scripts (next to this interpreter first)."""
-    here = Path(sys.executable).parent / name
-    return str(here) if here.exists() else name
 
 
 def run(args):
@@ -201,15 +196,8 @@ def watch(procs, seconds, namespace, depth, start_joystick):
 def stop(procs):
     """Stop the nodes (SIGINT, the driver leaves the safe state), then the recorder."""
     for group in ([p for p in procs if p[0] != 'record'], [p for p in procs if p[0] == 'record']):
-        for _, proc, _ in group:
-            if proc.poll() is None:
-                proc.send_signal(signal.SIGINT)
-        for _, proc, log in group:
-            try:
-                proc.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+        stop_processes([proc for _, proc, _ in group])
+        for _, _, log in group:
             log.close()
 
 
