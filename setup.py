@@ -28,6 +28,8 @@ console_scripts = [
 ros_wheels = [
     'ros-jazzy-rclpy[fastrtps]',
     'ros-jazzy-common-interfaces',
+    # One ROS_DOMAIN_ID per run (tests, demo, benchmarks): tetrabot_ros.domains.
+    'ros-jazzy-domain-coordinator',
 ]
 
 setup(

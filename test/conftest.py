@@ -7,11 +7,10 @@ import subprocess
 import time
 
 import pytest
-from tetrabot_ros import processes
+from tetrabot_ros import domains, processes
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
-_DOMAIN_BASE = 1 + (os.getpid() % 50) * 4
 
 
 def pytest_configure(config):
@@ -31,25 +30,19 @@ def executable(name):
     return found
 
 
-_counter = [0]
-
-
 @pytest.fixture
 def ros_env(monkeypatch):
     """
-    Environment with a DDS domain of this test's own, loopback only.
+    Environment with a DDS domain of this test's own (1-100, reserved), loopback only.
 
     Sets ROS_DOMAIN_ID for this process too, so rclpy contexts created in the test
     talk to the node processes started with the returned environment.
     """
-    _counter[0] += 1
-    domain = 100 + (_DOMAIN_BASE + _counter[0]) % 130
-    monkeypatch.setenv('ROS_DOMAIN_ID', str(domain))
-    monkeypatch.setenv('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-    env = dict(os.environ)
-    env['PYTHONUNBUFFERED'] = '1'
-    env['RCUTILS_COLORIZED_OUTPUT'] = '0'
-    return env
+    with domains.reserved_domain() as domain:
+        env = domains.loopback_env(domain)
+        for key in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
+            monkeypatch.setenv(key, env[key])
+        yield env
 
 
 class NodeProcess:
