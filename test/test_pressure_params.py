@@ -70,3 +70,35 @@ def test_bad_files_fail_clearly(tmp_path):
     flat.write_text(yaml.safe_dump(read_mapping(CONFIG / 'tetrabot.yaml')))
     assert load_params(flat) == load_params()
     assert isinstance(load_params(flat), ModelParams)
+
+
+def test_unknown_keys_in_the_model_section_raise_naming_key_and_file(tmp_path):
+    data = yaml.safe_load((CONFIG / 'tetrabot.yaml').read_text())
+    data['/**']['ros__parameters']['dead_zone'] = 0.02
+    data['/**']['ros__parameters']['use_sim_time'] = True      # ROS's own: allowed
+    path = tmp_path / 'typo.yaml'
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ParamError, match=f'{path}: unknown model parameter.* dead_zone'):
+        load_params(path)
+
+
+def test_node_sections_are_the_nodes_and_the_model_section_is_required(tmp_path):
+    data = yaml.safe_load((CONFIG / 'tetrabot.yaml').read_text())
+    data['/**/gait_generator'] = {'ros__parameters': {'rate_hz': 50.0, 'limb_length': 9.0}}
+    both = tmp_path / 'both.yaml'
+    both.write_text(yaml.safe_dump(data))
+    assert load_params(both) == load_params()       # node sections are left to the nodes
+    with pytest.raises(ParamError, match='no "/\\*\\*: ros__parameters" section'):
+        load_params(CONFIG / 'driver.yaml')
+
+
+def test_the_file_is_typed_as_the_nodes_read_it(tmp_path):
+    # YAML 1.1 reads 1e-2 as a string; rcl (and so every node) as the double 0.01.
+    text = (CONFIG / 'tetrabot.yaml').read_text().replace('tick: 0.01 ', 'tick: 1e-2 ')
+    assert 'tick: 1e-2' in text
+    path = tmp_path / 'exp.yaml'
+    path.write_text(text)
+    assert load_params(path).tick == 0.01
+    path.write_text(text.replace('tick: 1e-2', "tick: '1e-2'"))
+    with pytest.raises(ParamError, match="'tick' must be a finite number, got '1e-2'"):
+        load_params(path)

@@ -12,25 +12,29 @@ Publishes:
                   the model's FK (eqs 4-6, 9); ns 'body': a sphere at the centre (id 0);
                   ns 'tips': a sphere at each tip (ids 1..4). Frame: frame_id, the robot
                   frame {O_R} (x forward, y left, z along limb 1), metres.
-ROS parameters:
+ROS parameters (read-only; a wrong type or value stops the node with [FATAL], exit 2):
   frame_id      string  'base_link'  frame of the markers
-  points        int     20           points per centre line
-  limb_width    double  0.04         line width [m] (the limbs' 40 mm diameter)
-  limb_length   double  (tetrabot.yaml) L [m]
+  points        int     20           points per centre line, 2..1000
+  limb_width    double  0.04         line width [m] (the limbs' 40 mm diameter), 0.001..1
+  model parameters (config/tetrabot.yaml): limb_length L [m] is used
 """
 
 import sys
 
 from geometry_msgs.msg import Point
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
-from . import ConfigError, run_node
+from . import declare_model_parameters, declare_params, run_node
 from .messages import COMMAND_QOS
 from ..kinematics import robot_centrelines
-from ..params import load_params, ParamError
+
+PARAMS = {  # name: (default, description[, (low, high)])
+    'frame_id': ('base_link', 'marker frame'),
+    'points': (20, 'points per centre line', (2, 1000)),
+    'limb_width': (0.04, 'line width [m]', (0.001, 1.0)),
+}
 
 LIMB_COLOURS = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16))
 
@@ -52,20 +56,9 @@ class RobotMarkersNode(Node):
     def __init__(self):
         """Declare parameters and wire the topics."""
         super().__init__('robot_markers')
-        try:
-            default_length = load_params().limb_length
-        except ParamError as err:
-            raise ConfigError(str(err)) from None
-        self.frame_id = self.declare_parameter(
-            'frame_id', 'base_link', ParameterDescriptor(description='marker frame')).value
-        self.points = self.declare_parameter(
-            'points', 20, ParameterDescriptor(description='points per centre line')).value
-        self.width = self.declare_parameter(
-            'limb_width', 0.04, ParameterDescriptor(description='line width [m]')).value
-        self.limb_length = self.declare_parameter(
-            'limb_length', default_length, ParameterDescriptor(description='L [m]')).value
-        if self.points < 2 or self.width <= 0.0 or self.limb_length <= 0.0:
-            raise ConfigError('points must be >= 2, limb_width and limb_length > 0')
+        self.limb_length = declare_model_parameters(self).limb_length
+        p = declare_params(self, PARAMS)
+        self.frame_id, self.points, self.width = p['frame_id'], p['points'], p['limb_width']
         self.pub = self.create_publisher(MarkerArray, 'robot_markers', 1)
         self.create_subscription(JointState, 'limb_states', self._on_limbs, COMMAND_QOS)
 

@@ -37,7 +37,7 @@ from sensor_msgs.msg import CameraInfo, Image, Range, RegionOfInterest
 from std_msgs.msg import String
 from stereo_msgs.msg import DisparityImage
 
-from . import ConfigError, run_node
+from . import ConfigError, run_node, wrong_type
 from .messages import LATCHED_QOS
 from ..vision.camera_info import CameraCalibration
 from ..vision.camera_select import camera_for_orientation, check_camera_limbs, ROLES
@@ -130,7 +130,8 @@ class StereoDepthNode(Node):
         try:
             self.declare_parameter(name, default, descriptor)
         except InvalidParameterTypeException:
-            raise ConfigError(f'stereo_depth: parameter {name} must be of type '
+            raise ConfigError(wrong_type(self, name, default) or
+                              f'stereo_depth: parameter {name} must be of type '
                               f'{type(default).__name__} (e.g. {default!r})') from None
         except InvalidParameterValueException:
             raise ConfigError(f'stereo_depth: parameter {name} must lie in '
