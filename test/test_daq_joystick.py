@@ -12,11 +12,23 @@ from tetrabot_ros.hardware.joystick import (AxisCalibration, create_source, DaqS
 def test_calibration_maps_1_to_5_volts_onto_minus_one_to_one():
     cal = AxisCalibration()
     assert [cal.axis(v) for v in (1.0, 2.0, 3.0, 4.5, 5.0)] == [-1.0, -0.5, 0.0, 0.75, 1.0]
-    assert cal.axis(0.2) == -1.0 and cal.axis(7.0) == 1.0
+    assert cal.axis(0.8) == -1.0 and cal.axis(5.25) == 1.0      # within the 0.25 V margin
     shifted = AxisCalibration(centre_v=2.9, span_v=1.9, invert=True)
     assert shifted.axis(4.8) == -1.0 and shifted.axis(2.9) == 0.0
     with pytest.raises(ValueError):
         AxisCalibration(span_v=0.0)
+    with pytest.raises(ValueError, match='margin_v'):
+        AxisCalibration(margin_v=-0.1)
+
+
+@pytest.mark.parametrize('volts', [math.nan, math.inf, -math.inf, 0.0, 0.74, 5.26, 7.0])
+def test_calibration_refuses_a_voltage_no_trimpot_gives(volts):
+    """A NaN (broken wire) or a voltage beyond the span + margin is refused, not clamped."""
+    with pytest.raises(ValueError, match=r'outside 0\.75\.\.5\.25 V'):
+        AxisCalibration().axis(volts)
+    with pytest.raises(ValueError, match='outside'):
+        AxisCalibration(invert=True).axis(volts)
+    assert AxisCalibration(margin_v=5.0).axis(0.0) == -1.0           # a wider margin admits it
 
 
 def test_patterns():

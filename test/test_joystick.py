@@ -1,12 +1,14 @@
 """Joystick map, eqs (13)-(15) as corrected in design.md 2.2-2.3."""
 
+import math
+
 from hypothesis import given, strategies as st
 import numpy as np
 import pytest
 
 from tetrabot_ros.gait import Mode
-from tetrabot_ros.joystick import (command_from_sigma, f, rho_from_sigma, sigma_from_axis,
-                                   sigma_from_voltage, speed)
+from tetrabot_ros.joystick import (axis_from_voltage, command_from_sigma, f, rho_from_sigma,
+                                   sigma_from_axis, sigma_from_voltage, speed)
 
 D = 0.01
 sigma = st.floats(-0.12, 0.12)
@@ -16,10 +18,35 @@ def test_voltage_and_axis_scaling():
     assert sigma_from_voltage(3.0) == 0.0
     assert sigma_from_voltage(5.0) == pytest.approx(0.12)
     assert sigma_from_voltage(1.0) == pytest.approx(-0.12)
-    assert sigma_from_voltage(6.0) == pytest.approx(0.12)          # limited
+    assert sigma_from_voltage(5.2) == pytest.approx(0.12)          # limited within the margin
     assert np.allclose(sigma_from_voltage([2.0, 4.0]), [-0.06, 0.06])
     assert sigma_from_axis(-2.0) == pytest.approx(-0.12)
     assert sigma_from_axis(0.5, sigma_max=0.1) == pytest.approx(0.05)
+
+
+@pytest.mark.parametrize('volts', [math.nan, math.inf, 6.0, 0.5, [3.0, math.nan]])
+def test_voltage_beyond_the_span_and_margin_or_nan_is_refused(volts):
+    """A NaN voltage once became full deflection (max(-1, min(1, nan)) is 1)."""
+    with pytest.raises(ValueError, match='outside 0.75..5.25 V'):
+        sigma_from_voltage(volts)
+    with pytest.raises(ValueError, match='outside 0.75..5.25 V'):
+        axis_from_voltage(volts)
+    assert axis_from_voltage(5.2) == 1.0 and axis_from_voltage(0.8) == -1.0
+    assert axis_from_voltage(4.0, centre_v=2.5, span_v=1.0, margin_v=0.5) == 1.0
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf])
+def test_non_finite_axis_and_sigma_are_refused_not_limited(bad):
+    """np.clip lets NaN through and turns inf into full deflection: both are refused."""
+    with pytest.raises(ValueError, match='non-finite axis'):
+        sigma_from_axis(bad)
+    with pytest.raises(ValueError, match='non-finite axis'):
+        sigma_from_axis([0.0, bad])
+    for sx, sy in ((bad, 0.1), (0.1, bad), (bad, 0.0), (0.0, bad)):
+        with pytest.raises(ValueError, match='non-finite sigma'):
+            command_from_sigma(sx, sy, D)
+        with pytest.raises(ValueError, match='non-finite sigma'):
+            rho_from_sigma(sx, sy, D)
 
 
 def test_switch_function():

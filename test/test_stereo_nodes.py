@@ -221,37 +221,70 @@ def test_a_camera_that_stops_delivering_is_reopened(rig, start_node, ros_node):
     assert camera.proc.poll() is None
 
 
-def test_depth_drops_pairs_that_do_not_match_their_camera_info(rig, start_node, ros_node):
-    from sensor_msgs.msg import CameraInfo, Image
-    from tetrabot_ros.nodes.stereo_camera import camera_info_msg
-    node = start_node('stereo_depth')
-    rec = outputs(ros_node)
-    pubs = [ros_node.create_publisher(kind, f'stereo/{side}/{topic}', qos_profile_sensor_data)
-            for side in ('left', 'right') for kind, topic in ((Image, 'image_raw'),
-                                                              (CameraInfo, 'camera_info'))]
-    frame = rig['frame']
-    stamp = [100, 0]
+class PairSender:
+    """Publish left/right images and camera_infos of the rig with one fresh stamp a set."""
 
-    def send(left, right, encoding='mono8'):
-        stamp[1] += 1000
-        messages = [Image(**image_fields(left, encoding)),
-                    camera_info_msg(rig['calibration'][0], 'cam_left'),
-                    Image(**image_fields(right, encoding)),
-                    camera_info_msg(rig['calibration'][1], 'cam_right')]
-        for msg, pub in zip(messages, pubs):
-            msg.header.stamp.sec, msg.header.stamp.nanosec = stamp
+    def __init__(self, node, rig, sec):
+        from sensor_msgs.msg import CameraInfo, Image
+        self.rig, self.stamp, self.image = rig, [sec, 0], Image
+        self.pubs = [node.create_publisher(kind, f'stereo/{side}/{topic}',
+                                           qos_profile_sensor_data)
+                     for side in ('left', 'right') for kind, topic in (
+                         (Image, 'image_raw'), (CameraInfo, 'camera_info'))]
+
+    def send(self, left=None, right=None, encoding='mono8', right_p=None):
+        """Send one set (default: the rig's frame); ``right_p`` {index: value} edits right P."""
+        from tetrabot_ros.nodes.stereo_camera import camera_info_msg
+        frame = self.rig['frame']
+        left = frame[:, :320] if left is None else left
+        right = frame[:, 320:] if right is None else right
+        self.stamp[1] += 1000
+        right_info = camera_info_msg(self.rig['calibration'][1], 'cam_right')
+        if right_p:
+            p = list(right_info.p)
+            for index, value in right_p.items():
+                p[index] = value
+            right_info.p = p
+        messages = [self.image(**image_fields(left, encoding)),
+                    camera_info_msg(self.rig['calibration'][0], 'cam_left'),
+                    self.image(**image_fields(right, encoding)), right_info]
+        for msg, pub in zip(messages, self.pubs):
+            msg.header.stamp.sec, msg.header.stamp.nanosec = self.stamp
             msg.header.frame_id = msg.header.frame_id or 'cam_left'
             pub.publish(msg)
 
-    assert ros_node.spin_until(lambda: send(frame[:, :300], frame[:, 320:620]) or
+
+def test_depth_drops_pairs_that_do_not_match_their_camera_info(rig, start_node, ros_node):
+    node = start_node('stereo_depth')
+    rec = outputs(ros_node)
+    pair = PairSender(ros_node, rig, 100)
+    frame = rig['frame']
+    assert ros_node.spin_until(lambda: pair.send(frame[:, :300], frame[:, 320:620]) or
                                'pair dropped' in node.output(), 15.0), node.output()
     assert '300x240, its camera_info is for 320x240' in node.output()
     assert rec.count('stereo/depth') == 0
-    assert ros_node.spin_until(lambda: send(frame[:, :320], frame[:, 320:]) or
-                               rec.count('stereo/depth') > 0, 10.0)
+    assert ros_node.spin_until(lambda: pair.send() or rec.count('stereo/depth') > 0, 10.0)
     depth = rec.last('stereo/depth')
     assert depth.header.frame_id == 'cam_left' and depth.header.stamp.sec == 100
     centre = float_image(depth)[105:135, 140:180]
+    assert np.nanmedian(centre) == pytest.approx(NEAR_BOX, rel=0.03)
+
+
+def test_depth_drops_pairs_whose_camera_info_is_nan_or_has_no_focal_length(
+        rig, start_node, ros_node):
+    """A right P[0, 0] of 0 crashed stereo_depth (ZeroDivisionError); NaN is dropped too."""
+    node = start_node('stereo_depth')
+    rec = outputs(ros_node)
+    pair = PairSender(ros_node, rig, 200)
+    for change, message in (({0: 0.0}, 'projection_matrix has no focal length'),
+                            ({2: math.nan}, 'NaN or infinite')):
+        assert ros_node.spin_until(lambda: pair.send(right_p=change) or
+                                   message in node.output(), 15.0), node.output()
+        assert node.proc.poll() is None, node.output()
+    assert rec.count('stereo/depth') == 0
+    assert ros_node.spin_until(lambda: pair.send() or rec.count('stereo/depth') > 0, 10.0), \
+        node.output()
+    centre = float_image(rec.last('stereo/depth'))[105:135, 140:180]
     assert np.nanmedian(centre) == pytest.approx(NEAR_BOX, rel=0.03)
 
 

@@ -52,6 +52,16 @@ def test_malformed_command_is_refused(names, values, why):
         teleop.TeleopCommand.from_values(names, values)
 
 
+@pytest.mark.parametrize('rho_left, rho_right', [(5.0, 0.1), (0.1, P.rho_max + 1e-9)])
+def test_a_radius_beyond_rho_max_is_refused_like_a_negative_one(rho_left, rho_right):
+    """A rho of 5.0 was limited to rho_max in silence while -0.1 was refused."""
+    names = ['mode', 'rho_left', 'rho_right']
+    with pytest.raises(teleop.MalformedInput, match='beyond rho_max 0.12 m'):
+        teleop.TeleopCommand.from_values(names, [1.0, rho_left, rho_right], P.rho_max)
+    edge = teleop.TeleopCommand.from_values(names, [1.0, P.rho_max, 0.0], P.rho_max)
+    assert edge.gait == GaitCommand(Mode.FORWARD, P.rho_max, 0.0)
+
+
 # --- Joy mapping ---------------------------------------------------------------------------
 def test_stick_directions_follow_the_joy_convention():
     """Joy: +1 is left and up; the model: sigma_x < 0 is left, sigma_y > 0 forward."""
@@ -184,6 +194,14 @@ def test_twist_maps_onto_the_stick():
         teleop.sigma_from_twist(float('nan'), 0.0, 0.05, 0.5, P.sigma_max)
 
 
+@pytest.mark.parametrize('lx, az', [(math.inf, 0.0), (0.0, -math.inf), (1e308, 0.0),
+                                    (0.0, -1e308), (0.0, math.nan)])
+def test_twist_that_is_or_scales_to_inf_is_refused_not_full_deflection(lx, az):
+    """1e308 / max_linear overflows to inf, which np.clip made full deflection."""
+    with pytest.raises(teleop.MalformedInput, match='non-finite velocity'):
+        teleop.sigma_from_twist(lx, az, 0.05, 0.5, P.sigma_max)
+
+
 # --- what the gait follows -------------------------------------------------------------------
 FWD = teleop.TeleopCommand(GaitCommand(Mode.FORWARD, 0.1, 0.1))
 BACK = teleop.TeleopCommand(GaitCommand(Mode.BACKWARD, 0.1, 0.1))
@@ -309,7 +327,8 @@ def test_a_shaking_robot_does_not_flap():
 
 def test_unusable_imu_sample_is_refused():
     tr = teleop.UpTracker()
-    for bad in ([0.0, 0.0, 0.0], [float('nan'), 0.0, 9.8], [1.0, 2.0]):
+    for bad in ([0.0, 0.0, 0.0], [float('nan'), 0.0, 9.8], [1.0, 2.0], [math.inf, 0.0, 9.8],
+                [1e308, 1e308, 0.0]):
         with pytest.raises(teleop.MalformedInput):
             tr.update(bad, 0.0)
     assert tr.up is None and tr.fresh_up(0.0, 1.0) is None

@@ -512,6 +512,31 @@ def test_stale_malformed_estop_and_cmd_vel(start_node, ros_node, tmp_path, ns):
     assert_continuous(probe.pressures)
 
 
+def test_radius_beyond_rho_max_and_overflowing_cmd_vel_are_refused(
+        start_node, ros_node, tmp_path, ns):
+    """A rho of 5.0 is refused as a negative one (it was limited); so is an inf cmd_vel."""
+    generator = start_generator(start_node, tmp_path, ns)
+    probe = Probe(ros_node, ns)
+    wait_for_generator(probe)
+    probe.command = Command(Mode.FORWARD, 5.0, 0.05)
+    probe.spin(1.0)
+    probe.command = Command(Mode.FORWARD, -0.05, 0.05)
+    probe.spin(1.0)
+    probe.command = None
+    probe.twist = (1e308, 0.0)               # / cmd_vel_max_linear overflows to inf
+    probe.spin(1.0)
+    probe.twist = None
+    out = generator.output()
+    assert 'refused gait/command: rho_left 5 m beyond rho_max 0.12 m' in out, out
+    assert 'refused gait/command: GaitCommand.rho_left must be finite and >= 0' in out, out
+    assert 'refused cmd_vel: non-finite velocity' in out, out
+    assert all(MODES[int(s['mode'])] is Mode.STOP and s['rho_left'] == 0.0
+               for s in probe.states), 'a refused command moved the gait'
+    probe.command = Command(Mode.FORWARD, P.rho_max, P.rho_max)   # the cap itself is fine
+    probe.until(lambda: probe.mode() is Mode.FORWARD and
+                probe.state()['rho_left'] == P.rho_max, what='forward at rho_max')
+
+
 def test_namespace_remapped_joystick_and_buttons(start_node, ros_node, tmp_path):
     """The graph under /robot1 with the joystick on a remapped topic; the remap buttons work."""
     ns = ['-r', '__ns:=/robot1']

@@ -121,6 +121,22 @@ def test_stereo_model_refuses_pairs_that_do_not_belong_together():
         StereoModel(other, right)
 
 
+@pytest.mark.parametrize('index, value, message', [
+    ((0, 0), 0.0, 'projection_matrix has no focal length'),
+    ((1, 1), -260.0, 'projection_matrix has no focal length'),
+    ((0, 0), math.nan, 'NaN or infinite'),
+    ((0, 3), math.inf, 'NaN or infinite'),
+])
+def test_a_camera_info_without_focal_length_or_with_nan_is_refused(index, value, message):
+    """A right P[0, 0] of 0 divided by zero in StereoModel (not a ValueError: a crash)."""
+    left, right = nominal_pair()
+    p = right.p.copy()
+    p[index] = value
+    with pytest.raises(ValueError, match=message):
+        StereoModel(left, CameraCalibration(width=320, height=240, k=right.k, d=right.d,
+                                            r=right.r, p=p, camera_name='t/right'))
+
+
 def test_split_side_by_side_honours_left_half_and_round_trips():
     left = np.full((4, 6, 3), 10, np.uint8)
     right = np.full((4, 6, 3), 200, np.uint8)

@@ -2,13 +2,18 @@
 Joystick to gait: sigma from the trimpots, and rho from sigma, eqs (13)-(15).
 
 sigma_x, sigma_y are in [-sigma_max, sigma_max] (0.12); negative sigma_x is left,
-positive sigma_y is forward. Eq (14) is used as corrected in design.md 2.2
-(f(-sigma_x, -D_dz) for rho3) and limited as in 2.3.
+positive sigma_y is forward. Eq (14) is used with rho3's factor f(-sigma_x, -D_dz),
+the mirror of rho4's f(sigma_x, -D_dz) (as printed, rho3 is about 2v - D_dz straight
+ahead), and limited to [0, rho_max] (README, "Where we differ from the paper").
+Non-finite inputs are refused (ValueError), never limited into a deflection.
 """
 
 import numpy as np
 
 from .gait import GaitCommand, Mode
+
+#: Volts a trimpot may read beyond its span (centre +- span) before a sample is refused.
+VOLTAGE_MARGIN_V = 0.25
 
 
 def f(a, b):
@@ -16,20 +21,43 @@ def f(a, b):
     return 0.5 * (np.tanh((np.asarray(a, dtype=float) + b) * 1e6) + 1.0)
 
 
-def sigma_from_voltage(volts, v_min=1.0, v_max=5.0, sigma_max=0.12):
+def _finite(what, value):
+    """Return ``value`` as a float array; raise ValueError if any element is NaN or inf."""
+    arr = np.asarray(value, dtype=float)
+    if not np.isfinite(arr).all():
+        raise ValueError(f'non-finite {what} {arr.tolist()}')
+    return arr
+
+
+def axis_from_voltage(volts, centre_v=3.0, span_v=2.0, margin_v=VOLTAGE_MARGIN_V):
+    """
+    Return the axis value (v - centre_v) / span_v of a trimpot voltage, held in [-1, 1].
+
+    Volts up to ``margin_v`` beyond the span are held at full deflection; a voltage
+    farther out or not finite (a broken wire, a short) raises ValueError.
+    """
+    v = np.asarray(volts, dtype=float)
+    low, high = centre_v - span_v - margin_v, centre_v + span_v + margin_v
+    bad = ~((v >= low) & (v <= high))           # NaN compares False: refused
+    if bad.any():
+        raise ValueError(f'{float(v[bad].ravel()[0]):g} V is outside {low:g}..{high:g} V '
+                         f'(centre {centre_v:g} V +- span {span_v:g} V + margin {margin_v:g} V)')
+    return np.clip((v - centre_v) / span_v, -1.0, 1.0)
+
+
+def sigma_from_voltage(volts, v_min=1.0, v_max=5.0, sigma_max=0.12, margin_v=VOLTAGE_MARGIN_V):
     """
     Return sigma for a trimpot voltage: v_min..v_max maps linearly onto -sigma_max..sigma_max.
 
-    Voltages outside the range are limited to it.
+    Voltages as :func:`axis_from_voltage` takes them (refused beyond ``margin_v``).
     """
-    centre = 0.5 * (v_min + v_max)
-    span = 0.5 * (v_max - v_min)
-    return sigma_from_axis((np.asarray(volts, dtype=float) - centre) / span, sigma_max)
+    centre, span = 0.5 * (v_min + v_max), 0.5 * (v_max - v_min)
+    return sigma_from_axis(axis_from_voltage(volts, centre, span, margin_v), sigma_max)
 
 
 def sigma_from_axis(axis, sigma_max=0.12):
-    """Return sigma for a normalised axis value in [-1, 1] (limited to it)."""
-    return np.clip(np.asarray(axis, dtype=float), -1.0, 1.0) * sigma_max
+    """Return sigma for a normalised axis value, held in [-1, 1]; NaN or inf raise ValueError."""
+    return np.clip(_finite('axis value', axis), -1.0, 1.0) * sigma_max
 
 
 def speed(sigma_x, sigma_y):
@@ -43,10 +71,11 @@ def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
 
     Straight ahead both are v - D_dz; sigma_x < -D_dz reduces rho3 to v + sigma_x
     (turn left), sigma_x > D_dz reduces rho4 to v - sigma_x (turn right). Results are
-    limited to [0, rho_max], so the deadzone gives 0 rather than a reversed gait.
+    limited to [0, rho_max], so the deadzone gives 0 rather than a reversed gait;
+    a non-finite sigma raises ValueError.
     """
-    sx = np.asarray(sigma_x, dtype=float)
-    v = speed(sx, sigma_y)
+    sx = _finite('sigma_x', sigma_x)
+    v = speed(sx, _finite('sigma_y', sigma_y))
     D = deadzone
     rho3 = f(sx, v) * (sx + v) * f(-sx, -D) + (v - D) * f(sx, D)
     rho4 = f(-sx, v) * (-sx + v) * f(sx, -D) + (v - D) * f(-sx, D)
@@ -55,13 +84,14 @@ def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
 
 def command_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
     """
-    Return the :class:`GaitCommand` for one joystick position (design 2.3).
+    Return the :class:`GaitCommand` for one joystick position.
 
     |sigma_y| beyond the deadzone crawls (forward for sigma_y > 0) with rho3, rho4
     from :func:`rho_from_sigma`; otherwise |sigma_x| beyond it turns in place
-    (left for sigma_x < 0) with rho = v - D_dz; otherwise stop.
+    (left for sigma_x < 0) with rho = v - D_dz; otherwise stop. A non-finite sigma
+    raises ValueError.
     """
-    sx, sy = float(sigma_x), float(sigma_y)
+    sx, sy = float(_finite('sigma_x', sigma_x)), float(_finite('sigma_y', sigma_y))
     if abs(sy) > deadzone:
         rho3, rho4 = rho_from_sigma(sx, sy, deadzone, rho_max)
         mode = Mode.FORWARD if sy > 0.0 else Mode.BACKWARD

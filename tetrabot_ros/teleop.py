@@ -85,12 +85,13 @@ class TeleopCommand:
                 float(self.sigma_x), float(self.sigma_y), 1.0 if self.estop else 0.0]
 
     @classmethod
-    def from_values(cls, names, values):
+    def from_values(cls, names, values, rho_max=math.inf):
         """
         Return the command of named values; raise MalformedInput if they do not fit.
 
         Every name of :data:`COMMAND_NAMES` except ``sigma_x``, ``sigma_y`` and ``estop``
-        (default 0) is required; unknown names are refused.
+        (default 0) is required; unknown names are refused, and so are radii that are
+        negative or above ``rho_max`` [m] (the model's cap, within the IK's reach).
         """
         names, values = list(names), list(values)
         if len(names) != len(values):
@@ -114,6 +115,10 @@ class TeleopCommand:
             gait = GaitCommand(MODES[int(index)], got['rho_left'], got['rho_right'])
         except ValueError as err:
             raise MalformedInput(str(err)) from err
+        far = [f'{n} {got[n]:g} m' for n in ('rho_left', 'rho_right') if got[n] > rho_max]
+        if far:
+            raise MalformedInput(f'{", ".join(far)} beyond rho_max {rho_max:g} m '
+                                 '(the largest gait radius, config/tetrabot.yaml)')
         return cls(gait, got.get('sigma_x', 0.0), got.get('sigma_y', 0.0),
                    got.get('estop', 0.0) != 0.0)
 
@@ -136,11 +141,13 @@ def sigma_from_twist(linear_x, angular_z, max_linear, max_angular, sigma_max):
     the left is negative sigma_x, as a stick pushed left.
     """
     lx, az = float(linear_x), float(angular_z)
-    if not (math.isfinite(lx) and math.isfinite(az)):
-        raise MalformedInput(f'non-finite velocity (linear.x {lx}, angular.z {az})')
-    sigma_y = float(sigma_from_axis(lx / max_linear, sigma_max))
-    sigma_x = float(sigma_from_axis(-az / max_angular, sigma_max))
-    return sigma_x, sigma_y
+    try:
+        return (float(sigma_from_axis(-az / max_angular, sigma_max)),
+                float(sigma_from_axis(lx / max_linear, sigma_max)))
+    except ValueError:
+        raise MalformedInput(f'non-finite velocity (linear.x {lx}, angular.z {az}, '
+                             f'per full deflection {lx / max_linear}, '
+                             f'{-az / max_angular})') from None
 
 
 # --- the joystick --------------------------------------------------------------------
@@ -204,10 +211,11 @@ class JoyMap:
         if len(axes) < need:
             raise MalformedInput(f'Joy has {len(axes)} axes, the mapping needs {need}')
         ax, ay = float(axes[self.axis_sigma_x]), float(axes[self.axis_sigma_y])
-        if not (math.isfinite(ax) and math.isfinite(ay)):
-            raise MalformedInput(f'non-finite axis value ({ax}, {ay})')
-        return (float(sigma_from_axis(self.sign_sigma_x * ax, sigma_max)),
-                float(sigma_from_axis(self.sign_sigma_y * ay, sigma_max)))
+        try:
+            return (float(sigma_from_axis(self.sign_sigma_x * ax, sigma_max)),
+                    float(sigma_from_axis(self.sign_sigma_y * ay, sigma_max)))
+        except ValueError:
+            raise MalformedInput(f'non-finite axis value ({ax}, {ay})') from None
 
     def check_buttons(self, buttons):
         """Raise MalformedInput if ``buttons`` lacks an assigned button."""
@@ -457,7 +465,8 @@ class UpTracker:
     def update(self, accel, t):
         """Filter in one acceleration sample [m/s^2] at ``t``; raise MalformedInput if unusable."""
         a = np.asarray(accel, dtype=float)
-        norm = float(np.linalg.norm(a))
+        with np.errstate(over='ignore', invalid='ignore'):   # overflow: inf, refused below
+            norm = float(np.linalg.norm(a))
         if a.shape != (3,) or not math.isfinite(norm) or norm == 0.0:
             raise MalformedInput(f'unusable acceleration {a.tolist()}')
         a = a / norm

@@ -4,7 +4,9 @@ The teleoperation joystick: two trimpots (1..5 V) and a push switch, and its sou
 A source gives :class:`Sample` voltages at a time ``t`` (seconds since start):
 ``nidaqmx`` reads the card (PCI-6221 ``Dev1/ai0:1`` and a digital line), ``mock``
 plays a scripted ``pattern`` or a CSV ``file`` of ``t,vx,vy,switch`` rows.
-:class:`AxisCalibration` turns a voltage into a Joy axis in [-1, 1]. No rclpy.
+:class:`AxisCalibration` turns a voltage into a Joy axis in [-1, 1] and refuses a
+voltage that no working trimpot gives (:func:`~tetrabot_ros.joystick.axis_from_voltage`).
+No rclpy.
 """
 
 import bisect
@@ -14,6 +16,7 @@ import math
 
 from .base import BackendUnavailable, Option
 from .ni import call, import_nidaqmx, open_task, physical_channels
+from ..joystick import axis_from_voltage, VOLTAGE_MARGIN_V
 
 PATTERNS = ('centre', 'circle', 'sweep', 'forward', 'press')
 
@@ -29,20 +32,29 @@ class Sample:
 
 @dataclass(frozen=True)
 class AxisCalibration:
-    """Voltage to axis: ``(v - centre_v) / span_v`` held in [-1, 1], negated if ``invert``."""
+    """
+    Voltage to axis: ``(v - centre_v) / span_v`` held in [-1, 1], negated if ``invert``.
+
+    A voltage more than ``margin_v`` beyond the span, or not finite, raises ValueError.
+    """
 
     centre_v: float = 3.0
     span_v: float = 2.0
     invert: bool = False
+    margin_v: float = VOLTAGE_MARGIN_V
 
     def __post_init__(self):
-        """Refuse a span that is not positive."""
-        if not self.span_v > 0:
-            raise ValueError('span_v must be > 0')
+        """Refuse a span that is not positive and a margin that is negative or not finite."""
+        if not (math.isfinite(self.span_v) and self.span_v > 0):
+            raise ValueError(f'span_v must be > 0, got {self.span_v}')
+        if not (math.isfinite(self.margin_v) and self.margin_v >= 0):
+            raise ValueError(f'margin_v must be >= 0, got {self.margin_v}')
+        if not math.isfinite(self.centre_v):
+            raise ValueError(f'centre_v must be finite, got {self.centre_v}')
 
     def axis(self, volts):
-        """Return the axis value of ``volts``."""
-        value = max(-1.0, min(1.0, (volts - self.centre_v) / self.span_v))
+        """Return the axis value of ``volts``; raise ValueError if they are refused."""
+        value = float(axis_from_voltage(volts, self.centre_v, self.span_v, self.margin_v))
         return -value if self.invert else value
 
 

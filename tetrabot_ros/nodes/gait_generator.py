@@ -9,7 +9,8 @@ works); the gait phase comes from the clock time, so timer jitter does not drift
 
 Subscribes (reliable, depth 10 unless noted):
   gait/command  sensor_msgs/JointState  named values mode, rho_left, rho_right,
-                                        sigma_x, sigma_y, estop (joystick_mapper)
+                                        sigma_x, sigma_y, estop (joystick_mapper);
+                                        NaN, inf, rho < 0 or > rho_max: refused
   cmd_vel       geometry_msgs/TwistStamped (cmd_vel_stamped: true) or Twist
   imu           sensor_msgs/Imu         sensor-data QoS; linear_acceleration gives up
 Publishes:
@@ -39,7 +40,7 @@ from . import ConfigError, declare, declare_model_parameters, descriptor, run_no
 from .messages import COMMAND_QOS, LATCHED_QOS, pressure_msg
 from .. import teleop
 from ..gait import Gait, Mode
-from ..kinematics import G_MAX, orientation_for, ROLES
+from ..kinematics import orientation_for, ROLES
 from ..pressure import PA_PER_BAR
 
 #: Named values of ``gait/state`` (defined in the core, tetrabot_ros.teleop).
@@ -56,7 +57,6 @@ class GaitGeneratorNode(Node):
         """Declare parameters, build the gait and wire topics, services and the timer."""
         super().__init__('gait_generator')
         self.model = declare_model_parameters(self)
-        reach = G_MAX * self.model.limb_length
         self.cfg = declare(self, {
             'rate_hz': (100.0, descriptor('gait timer rate [Hz]', 1.0, 1000.0, read_only=True)),
             'command_timeout': (0.5, descriptor(
@@ -77,7 +77,8 @@ class GaitGeneratorNode(Node):
             'imu_timeout': (0.5, descriptor('IMU samples older than this [s] are ignored',
                                             0.01, 60.0)),
             'self_correct_rho': (0.08, descriptor(
-                'gait radius of the self-correction turn [m]', 0.0, reach)),
+                'gait radius of the self-correction turn [m], at most rho_max', 0.0,
+                self.model.rho_max)),
             'self_correct_duration': (3.0, descriptor(
                 'self-correction turn time without a fresh IMU [s]', 0.0, 120.0)),
             'self_correct_timeout': (15.0, descriptor(
@@ -208,7 +209,8 @@ class GaitGeneratorNode(Node):
 
     def _on_command(self, msg):
         try:
-            command = teleop.TeleopCommand.from_values(msg.name, msg.position)
+            command = teleop.TeleopCommand.from_values(msg.name, msg.position,
+                                                       self.model.rho_max)
         except teleop.MalformedInput as err:
             self.get_logger().warning(f'refused gait/command: {err}', throttle_duration_sec=1.0)
             return

@@ -61,6 +61,10 @@ class CameraCalibration:
         if self.k[0, 0] <= 0 or self.k[1, 1] <= 0:
             raise ValueError(f'{self.camera_name}: camera_matrix has no focal length '
                              '(an uncalibrated camera?)')
+        if self.p[0, 0] <= 0 or self.p[1, 1] <= 0:
+            raise ValueError(f'{self.camera_name}: projection_matrix has no focal length '
+                             f'(P[0, 0] = {self.p[0, 0]:g}, P[1, 1] = {self.p[1, 1]:g}); '
+                             'run tetrabot calibrate')
 
     @property
     def size(self):
