@@ -4,7 +4,8 @@
   ros__parameters:
     backend: mock                 # mock | nidaqmx | can
     executor: events              # events (rclpy EventsExecutor) | single
-    command_depth: 10             # pressure/command queue (reliable); raise for kHz commands
+    command_depth: 10             # pressure/command queue (reliable): >= rate x longest stall
+                                  # (10 = 0.1 s at 100 Hz; 100 for 1 kHz); drops in /diagnostics
     channels_file: ''             # '' = built-in map, identical to config/channels.yaml
     rate_hz: 50.0                 # re-write the last setpoints this often
     min_pressure_bar: 0.0         # commands outside [min, max] are refused whole

@@ -21,7 +21,8 @@ qos = pytest.importorskip('rclpy.qos')
 std_msgs = pytest.importorskip('std_msgs.msg')
 std_srvs = pytest.importorskip('std_srvs.srv')
 messages = pytest.importorskip('tetrabot_ros.nodes.messages')
-OK, ERROR = diagnostic_msgs.DiagnosticStatus.OK, diagnostic_msgs.DiagnosticStatus.ERROR
+DiagnosticStatus = diagnostic_msgs.DiagnosticStatus
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 SAFE = 0.5e5
@@ -49,6 +50,7 @@ class Probe:
         self.estop_pub = node.create_publisher(std_msgs.Bool, 'estop', reliable)
         self.measured = []
         self.status = None
+        self.statuses = []
         node.create_subscription(
             std_msgs.Float64MultiArray, 'pressure/measured',
             lambda m: self.measured.append(messages.pressures_from_msg(m)), reliable)
@@ -63,6 +65,7 @@ class Probe:
         for status in msg.status:
             if status.name == 'pressure_driver: regulators':
                 self.status = status
+                self.statuses.append(status)
 
     def value(self, key):
         """Return a value of the last diagnostics status."""
@@ -151,6 +154,16 @@ def test_bad_commands_are_refused_logged_and_not_written(start_node, ros_node, t
         assert reason in log
 
 
+def test_a_refusal_log_shows_enough_digits(start_node, ros_node, tmp_path):
+    proc, record = start_driver(start_node, tmp_path)
+    probe = Probe(ros_node, proc)
+    probe.send([300001.0] + [1e5] * 11)
+    assert probe.spin_until(lambda: probe.value('commands refused') == '1'), proc.output()
+    assert probe.spin_until(lambda: 'L1M1 = 3.00001 bar outside [0, 3] bar' in proc.output())
+    assert 'L1M1 = 3.00001 bar' in probe.value('last refusal')
+    assert (read_record(record).pa == SAFE).all()      # never written: still the safe state
+
+
 def test_stale_commands_ramp_to_safe_with_error_until_fresh(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path, command_timeout=0.3,
                                 slew_rate_bar_per_s=5.0)
@@ -223,6 +236,11 @@ def test_backend_loss_writes_the_safe_state_and_exits(start_node, ros_node, tmp_
     assert (rec.pa == 2e5).all(axis=1).any()
     assert rec.closed and rec.pa[-1].tolist() == [SAFE] * 12
     assert 'backend lost' in proc.output()
+    probe.spin_until(lambda: False, timeout=0.5)        # take what is still in the queue
+    last = probe.statuses[-1]
+    assert last.level == ERROR, [(s.level, s.message) for s in probe.statuses[-3:]]
+    assert 'backend lost' in last.message and 'injected link loss' in last.message
+    assert probe.value('link') == 'lost' and probe.value('state') == 'fault'
 
 
 def test_write_errors_are_counted_and_survived(start_node, ros_node, tmp_path):
@@ -246,6 +264,43 @@ def test_stuck_regulator_is_reported(start_node, ros_node, tmp_path):
         proc.output()
     assert probe.status.level == ERROR
     assert 'L2M2' in probe.status.message
+    assert probe.spin_until(lambda: 'not following the setpoint' in proc.output())
+    line = next(x for x in proc.output().splitlines() if 'not following the setpoint' in x)
+    assert line.startswith('[WARN]') and 'L2M2' in line and 'setpoint 2 bar' in line, line
+    assert proc.output().count('not following the setpoint') < 5   # throttled
+
+
+@pytest.mark.parametrize('executor', ['events', 'single'])
+def test_commands_dropped_by_a_full_queue_are_counted(start_node, ros_node, tmp_path,
+                                                      executor):
+    proc, _ = start_driver(start_node, tmp_path, command_depth=10, executor=executor,
+                           command_timeout=5.0)
+    probe = Probe(ros_node, proc)
+    slow = 20                                        # 20 Hz: the queue never fills
+    for _ in range(slow):
+        probe.send([1e5] * 12)
+        probe.spin_until(lambda: False, timeout=0.05)
+    assert probe.spin_until(lambda: probe.value('commands accepted') == str(slow)), \
+        proc.output()
+    assert probe.value('commands dropped') == '0' and probe.status.level == OK
+    assert 'dropped' not in proc.output()
+    before = len(probe.statuses)
+    burst = 1000
+    for _ in range(burst):                           # as fast as the publisher can
+        probe.send([1e5] * 12)
+    sent = slow + burst
+
+    def accounted():
+        return int(probe.value('commands accepted')) + int(probe.value('commands dropped'))
+
+    # Every command sent was either taken or counted as dropped (the last one always arrives).
+    assert probe.spin_until(lambda: accounted() == sent), \
+        f'{accounted()} of {sent}: {[(kv.key, kv.value) for kv in probe.status.values[:12]]}'
+    dropped = int(probe.value('commands dropped'))
+    assert dropped > 0, 'no drop: the burst did not overflow depth 10'
+    assert any('dropped since last report' in st.message and st.level == WARN
+               for st in probe.statuses[before:])        # one report says so, WARN
+    assert 'commands dropped so far: the command queue (command_depth 10)' in proc.output()
 
 
 def test_can_backend_with_simulated_board(start_node, ros_node, tmp_path):
@@ -300,6 +355,11 @@ def test_fuzzed_commands_never_reach_the_backend_out_of_limits(start_node, ros_n
     ({'mock.fault': 'fire'}, 'mock.fault'),
     ({'rate_hz': 0.0}, 'rate_hz must lie in'),
     ({'executor': 'threaded'}, 'executor must be events or single'),
+    ({'tracking_tolerance_bar': '.nan'}, 'tracking_tolerance_bar must lie in'),
+    ({'slew_rate_bar_per_s': '.nan'}, 'slew_rate_bar_per_s must lie in'),
+    ({'mock.tau_s': '.nan'}, 'mock.tau_s must be a finite number'),
+    ({'backend': 'can', 'can.interface': 'virtual', 'can.status_timeout_s': '.nan'},
+     'can.status_timeout_s must be a time > 0 s'),
 ])
 def test_bad_configuration_is_fatal_with_a_reason(start_node, tmp_path, params, message):
     if params.get('backend') == 'nidaqmx':

@@ -118,3 +118,10 @@ def test_simulated_board_option_and_open_errors(channel):
     with pytest.raises(BackendUnavailable, match='cannot open CAN'):
         create_backend('can', ChannelMap.default(), interface='socketcan',
                        channel='tetrabot-none0')
+
+
+@pytest.mark.parametrize('timeout', [float('nan'), float('inf'), 0.0, -1.0])
+def test_status_timeout_must_be_a_positive_finite_time(channel, timeout):
+    with pytest.raises(BackendUnavailable, match='can.status_timeout_s'):
+        create_backend('can', ChannelMap.default(), interface='virtual', channel=channel,
+                       status_timeout_s=timeout)

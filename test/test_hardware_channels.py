@@ -90,3 +90,21 @@ def test_unreadable_or_invalid_files(tmp_path):
 def test_scaling_rejects_zero_full_scale():
     with pytest.raises(ChannelConfigError, match='full_scale_pa'):
         ChannelMap(tuple(range(12)), (Scaling(full_scale_pa=0.0),) * 12)
+
+
+@pytest.mark.parametrize('field', ['full_scale_pa', 'input_max_v', 'monitor_min_v'])
+@pytest.mark.parametrize('bad', [float('nan'), float('inf')])
+def test_scaling_must_be_finite(field, bad):
+    doc = {'defaults': {field: bad}, 'channels': entries()}
+    with pytest.raises(ChannelConfigError, match=f'{field}'):
+        channel_map_from_dict(doc)
+
+
+@pytest.mark.parametrize('bad', [float('nan'), float('inf'), float('-inf')])
+def test_a_non_finite_setpoint_is_never_turned_into_volts(bad):
+    pressures = np.full(12, 1e5)
+    pressures[5] = bad
+    cmap = ChannelMap.default()
+    for convert in (cmap.input_fraction, cmap.to_volts):
+        with pytest.raises(ValueError, match='non-finite setpoint for L2M3'):
+            convert(pressures)

@@ -130,3 +130,16 @@ def test_registry_checks_names_and_option_types():
         create_backend('mock', cmap, fault='fire')
     with pytest.raises(BackendUnavailable, match='tau_s'):
         create_backend('mock', cmap, tau_s=0.0)
+    for option in ('tau_s', 'dead_time_s'):
+        with pytest.raises(BackendUnavailable, match=option):
+            create_backend('mock', cmap, **{option: math.nan})
+
+
+def test_a_non_finite_setpoint_is_not_written(tmp_path):
+    path = tmp_path / 'rec.csv'
+    backend, _ = mock(record_path=str(path))
+    backend.write(np.full(12, 1e5))
+    with pytest.raises(ValueError, match='non-finite'):
+        backend.write([math.nan] + [1e5] * 11)
+    assert len(read_record(path).pa) == 1
+    assert backend.read() == pytest.approx(np.zeros(12), abs=60)   # nothing reached the bank

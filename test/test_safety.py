@@ -6,7 +6,7 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from tetrabot_ros.safety import (Limits, Refused, SlewLimiter, State, Supervisor,
+from tetrabot_ros.safety import (DropCounter, Limits, Refused, SlewLimiter, State, Supervisor,
                                  TrackingMonitor, validate)
 
 LIMITS = Limits(min_pa=0.0, max_pa=3e5, slew_pa_per_s=10e5, command_timeout_s=0.5,
@@ -22,7 +22,7 @@ SAFE = np.full(12, 0.5e5)
     ([1e5] * 5 + [math.nan] + [1e5] * 6, 'finite', 'non-finite value at L2M3'),
     ([math.inf] + [1e5] * 11, 'finite', 'L1M1'),
     ([1e5] * 11 + [-math.inf], 'finite', 'L4M3'),
-    ([1e5] * 3 + [3.0001e5] + [1e5] * 8, 'range', 'L2M1 = 3 bar outside'),
+    ([1e5] * 3 + [3.0001e5] + [1e5] * 8, 'range', 'L2M1 = 3.0001 bar outside'),
     ([-1.0] + [1e5] * 11, 'range', 'L1M1'),
     (['a'] * 12, 'type', 'not numbers'),
     ([None] * 12, 'finite', 'non-finite'),
@@ -31,6 +31,15 @@ def test_validate_refuses_with_the_reason(values, kind, message):
     with pytest.raises(Refused, match=message) as info:
         validate(values, LIMITS)
     assert info.value.kind == kind
+
+
+def test_range_refusal_prints_enough_digits_to_see_the_excess():
+    with pytest.raises(Refused) as info:
+        validate([300001.0] + [1e5] * 11, LIMITS)
+    assert str(info.value) == 'L1M1 = 3.00001 bar outside [0, 3] bar'
+    with pytest.raises(Refused) as info:
+        validate([1e5] * 11 + [-0.1], LIMITS)
+    assert str(info.value) == 'L4M3 = -1e-06 bar outside [0, 3] bar'
 
 
 def test_validate_accepts_the_limits_themselves():
@@ -133,6 +142,51 @@ def test_tracking_monitor_flags_only_persistent_errors():
     assert not mon.update(set_, meas, 1.2).any()
     meas[4] = 0.0
     assert not mon.update(set_, meas, 1.3).any()           # the clock starts again
+
+
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf])
+def test_tracking_monitor_counts_a_non_finite_measurement_as_off(bad):
+    mon = TrackingMonitor(tolerance_pa=0.3e5, timeout_s=1.0)
+    set_, meas = np.full(12, 2e5), np.full(12, 2e5)
+    meas[7] = bad
+    assert not mon.update(set_, meas, 0.0).any()
+    assert np.flatnonzero(mon.update(set_, meas, 1.1)).tolist() == [7]
+
+
+@pytest.mark.parametrize('tolerance, timeout', [
+    (math.nan, 1.0), (0.3e5, math.nan), (-1.0, 1.0), (0.3e5, -1.0), (math.inf, 1.0)])
+def test_tracking_monitor_refuses_unusable_settings(tolerance, timeout):
+    with pytest.raises(ValueError, match='tracking'):
+        TrackingMonitor(tolerance, timeout)
+
+
+def test_drop_counter_counts_the_gaps_of_one_publisher():
+    drops = DropCounter()
+    for seq in [5, 6, 7, 10, 11, 20]:       # the first number only starts the count
+        drops.update(seq)
+    assert drops.dropped == 2 + 8 and drops.uncounted == 0
+    for seq in [1, 2, 4]:                   # a new (restarted) publisher numbers from 1
+        drops.update(seq)
+    assert drops.dropped == 11
+    drops.update(None)                      # a middleware that does not number
+    drops.update(6)
+    assert drops.dropped == 12
+
+
+def test_drop_counter_does_not_guess_while_publishers_interleave():
+    drops = DropCounter()
+    asked = []
+
+    def publishers():
+        asked.append(1)
+        return 2
+
+    for seq in [1, 2, 3]:
+        drops.update(seq, publishers)
+    assert not asked                        # only a gap asks how many publish
+    for seq in [100, 4, 101]:
+        drops.update(seq, publishers)
+    assert drops.dropped == 0 and drops.uncounted == 2 and len(asked) == 2
 
 
 floats = st.floats(allow_nan=True, allow_infinity=True, width=64)

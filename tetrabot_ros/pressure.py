@@ -10,6 +10,11 @@ import numpy as np
 PA_PER_BAR = 1.0e5
 
 
+def bar_text(pa):
+    """Return pascals ``pa`` as bar for messages, six digits: 300001 Pa is ``3.00001``."""
+    return f'{pa / PA_PER_BAR:.6g}'
+
+
 def pressure_from_lengths(l, gain=80.0, offset=0.5, p_min=0.0, p_max=3.0):  # noqa: E741
     """Return muscle pressures in bar for length changes ``l`` in metres (any shape)."""
     return np.clip(gain * np.asarray(l, dtype=float) + offset, p_min, p_max)

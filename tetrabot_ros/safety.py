@@ -14,6 +14,9 @@ time. The :class:`Supervisor` turns commands into the setpoints to write:
   bypassing the slew limiter (the write may be the last one the regulators get,
   and a vent must be immediate); an e-stop latches until :meth:`Supervisor.reset`,
   after which only a command received after the reset moves the outputs.
+
+:class:`TrackingMonitor` flags regulators that do not follow their setpoints and
+:class:`DropCounter` counts commands that were sent but never arrived.
 """
 
 from dataclasses import dataclass
@@ -23,7 +26,7 @@ import math
 import numpy as np
 
 from .hardware.channels import channel_name, CHANNELS
-from .pressure import PA_PER_BAR
+from .pressure import bar_text
 
 
 class State(enum.Enum):
@@ -82,8 +85,8 @@ def validate(values, limits, channels=CHANNELS):
     out = np.flatnonzero((arr < limits.min_pa) | (arr > limits.max_pa))
     if out.size:
         i = out[0]
-        raise Refused('range', f'{channel_name(i)} = {arr[i] / PA_PER_BAR:.4g} bar outside '
-                      f'[{limits.min_pa / PA_PER_BAR:.4g}, {limits.max_pa / PA_PER_BAR:.4g}] bar')
+        raise Refused('range', f'{channel_name(i)} = {bar_text(arr[i])} bar outside '
+                      f'[{bar_text(limits.min_pa)}, {bar_text(limits.max_pa)}] bar')
     return arr
 
 
@@ -202,15 +205,51 @@ class Supervisor:
 
 
 class TrackingMonitor:
-    """Flag channels whose measurement stays off the setpoint for too long (a stuck regulator)."""
+    """
+    Flag channels whose measurement stays off the setpoint for too long (a stuck regulator).
+
+    A measurement that is not finite counts as off: it cannot show the regulator following.
+    """
 
     def __init__(self, tolerance_pa, timeout_s, channels=CHANNELS):
+        if not (0 <= tolerance_pa < math.inf and 0 <= timeout_s < math.inf):
+            raise ValueError('tracking tolerance and timeout must be finite and >= 0')
         self.tolerance_pa = tolerance_pa
         self.timeout_s = timeout_s
         self._since = np.full(channels, np.nan)
 
     def update(self, setpoint, measured, now):
         """Return the mask of channels off by more than the tolerance for over the timeout."""
-        off = np.abs(np.asarray(measured) - np.asarray(setpoint)) > self.tolerance_pa
+        off = ~(np.abs(np.asarray(measured) - np.asarray(setpoint)) <= self.tolerance_pa)
         self._since = np.where(off, np.where(np.isnan(self._since), now, self._since), np.nan)
         return off & (now - self._since > self.timeout_s)
+
+
+class DropCounter:
+    """
+    Count the messages a publisher sent that never arrived, from its sequence numbers.
+
+    Give :meth:`update` the publication sequence number of each message received
+    (a DDS writer numbers its samples 1, 2, 3, ...): a jump from n to m > n + 1 is
+    m - n - 1 messages lost on the way, e.g. pushed out of a full reliable
+    keep-last queue. A number not above the last one starts a new count (another
+    or a restarted publisher). The numbers of several publishers interleave, so a
+    jump seen while ``publishers()`` (asked only then) is above 1 is not counted
+    but tallied in ``uncounted``. None (a middleware that does not number) is ignored.
+    """
+
+    def __init__(self):
+        self.dropped = 0
+        self.uncounted = 0
+        self._last = None
+
+    def update(self, seq, publishers=lambda: 1):
+        """Take the sequence number of the message just received."""
+        if seq is None:
+            return
+        if self._last is not None and seq > self._last + 1:
+            if publishers() > 1:
+                self.uncounted += 1
+            else:
+                self.dropped += seq - self._last - 1
+        self._last = seq

@@ -7,6 +7,7 @@ starts a :class:`~tetrabot_ros.hardware.can_board.SimulatedBoard` on the same
 bus (for the ``virtual`` interface: demos and tests without hardware).
 """
 
+import math
 import threading
 import time
 
@@ -58,6 +59,9 @@ class CanBackend(Backend):
         super().__init__(channel_map)
         if channel_map.size > cf.PER_FRAME * cf.FRAMES:
             raise BackendUnavailable(f'the CAN board has {cf.PER_FRAME * cf.FRAMES} channels')
+        if not 0 < status_timeout_s < math.inf:
+            raise BackendUnavailable(
+                f'can.status_timeout_s must be a time > 0 s, not {status_timeout_s}')
         can = self._can = import_can()
         self._ids = (setpoint_id, status_id)
         self._timeout = status_timeout_s

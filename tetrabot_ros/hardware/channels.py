@@ -44,6 +44,11 @@ class Scaling:
 
     def check(self, where):
         """Raise ChannelConfigError unless the ranges are usable."""
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if not np.isfinite(value):
+                raise ChannelConfigError(
+                    f'{where}: {field.name} must be a finite number, not {value}')
         if not self.full_scale_pa > 0:
             raise ChannelConfigError(f'{where}: full_scale_pa must be > 0')
         if not self.input_max_v > self.input_min_v:
@@ -86,8 +91,17 @@ class ChannelMap:
         return max(self.backend_channel) + 1
 
     def input_fraction(self, pressures_pa):
-        """Return the fraction of each regulator's full scale asked for, held in 0..1."""
-        return np.clip(np.asarray(pressures_pa, dtype=float) / self._arr['full_scale_pa'], 0, 1)
+        """
+        Return the fraction of each regulator's full scale asked for, held in 0..1.
+
+        A NaN or inf setpoint raises ValueError: no range check can hold it.
+        """
+        pressures = np.asarray(pressures_pa, dtype=float)
+        bad = np.flatnonzero(~np.isfinite(pressures))
+        if bad.size:
+            raise ValueError(f'non-finite setpoint for {channel_name(bad[0])}: '
+                             f'{pressures[bad[0]]} Pa')
+        return np.clip(pressures / self._arr['full_scale_pa'], 0, 1)
 
     def from_fraction(self, fractions):
         """Return the pressures at ``fractions`` of each regulator's full scale."""

@@ -15,6 +15,7 @@ stops: ``read`` raises LinkLost; writes still arrive).
 """
 
 from dataclasses import dataclass
+import math
 import time
 
 import numpy as np
@@ -52,6 +53,9 @@ class MockBackend(Backend):
             raise BackendUnavailable(f'mock.fault must be one of {FAULTS}, got {fault!r}')
         if not 0 <= stuck_channel < CHANNELS:
             raise BackendUnavailable(f'mock.stuck_channel must be 0..{CHANNELS - 1}')
+        for key, value in (('tau_s', tau_s), ('dead_time_s', dead_time_s)):
+            if not math.isfinite(value):
+                raise BackendUnavailable(f'mock.{key} must be a finite number, not {value}')
         if not (output_max_v > output_min_v and 1 <= bits <= 32):
             raise BackendUnavailable('mock output range or bits are not usable')
         try:

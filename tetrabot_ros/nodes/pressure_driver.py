@@ -8,16 +8,20 @@ estop (std_msgs/Bool, true latches); publishes pressure/measured and
 Each accepted command is written at once and the last setpoints re-written at
 rate_hz. Refused: wrong length, NaN/inf, outside [min, max]. Slew limited per
 channel. No command for command_timeout: ramp to the safe pressure and report
-ERROR. E-stop, backend loss and SIGINT/SIGTERM: safe pressure at once (exit 1 on
-backend loss). Parameters: config/driver.yaml; channel map: config/channels.yaml.
+ERROR. E-stop, backend loss and SIGINT/SIGTERM: safe pressure at once (on
+backend loss an ERROR diagnostic first, then exit 1). Commands the publisher
+sent but the command queue dropped are counted from the DDS publication
+sequence numbers. Parameters: config/driver.yaml; channel map: config/channels.yaml.
 
 usage: pressure_driver [--ros-args --params-file config/driver.yaml -p backend:=mock]
 """
 
+import inspect
 import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -29,8 +33,8 @@ from .messages import COMMAND_QOS, pressure_msg, pressures_from_msg
 from ..hardware import (backend_class, BackendError, BackendUnavailable, ChannelMap,
                         create_backend, LinkLost, load_channel_map)
 from ..hardware.channels import channel_name, CHANNELS
-from ..pressure import PA_PER_BAR
-from ..safety import Limits, Refused, State, Supervisor, TrackingMonitor
+from ..pressure import bar_text, PA_PER_BAR
+from ..safety import DropCounter, Limits, Refused, State, Supervisor, TrackingMonitor
 
 PARAMS = {
     'backend': ('mock', 'regulator backend: mock, nidaqmx or can'),
@@ -38,8 +42,9 @@ PARAMS = {
                            'per command) or single (SingleThreadedExecutor)'),
     'channels_file': ('', 'channel map and scaling YAML (empty: built-in ITV3050 map, '
                           'the same as config/channels.yaml)'),
-    'command_depth': (10, 'pressure/command queue depth (reliable); 10 holds 0.1 s of the '
-                          'gait generator at 100 Hz', (1, 10000)),
+    'command_depth': (10, 'pressure/command queue depth (reliable); at least the command '
+                          'rate times the longest stall to ride out (10: 0.1 s at 100 Hz)',
+                      (1, 10000)),
     'rate_hz': (50.0, 're-write rate of the last setpoints, Hz', (1.0, 1000.0)),
     'min_pressure_bar': (0.0, 'lowest pressure a command may ask for, bar', (0.0, 9.0)),
     'max_pressure_bar': (3.0, 'highest pressure a command may ask for, bar', (0.0, 9.0)),
@@ -55,6 +60,26 @@ PARAMS = {
 }
 _LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
           'error': DiagnosticStatus.ERROR, 'stale': DiagnosticStatus.STALE}
+STUCK_LOG_PERIOD_S = 5.0
+
+
+class WithInfo:
+    """
+    A subscription callback that gets (message, message info) under either executor.
+
+    SingleThreadedExecutor calls a two-argument callback with both; rclpy 7.1's
+    EventsExecutor passes the (message, info) tuple as one argument.
+    """
+
+    __signature__ = inspect.Signature([
+        inspect.Parameter(name, inspect.Parameter.POSITIONAL_ONLY) for name in ('msg', 'info')])
+
+    def __init__(self, callback):
+        self.callback = callback
+
+    def __call__(self, *args):
+        """Call ``callback(msg, info)``."""
+        self.callback(*(args[0] if len(args) == 1 else args))
 
 
 class PressureDriverNode(Node):
@@ -72,6 +97,8 @@ class PressureDriverNode(Node):
                 slew_pa_per_s=p['slew_rate_bar_per_s'] * PA_PER_BAR,
                 command_timeout_s=p['command_timeout'],
                 safe_pa=p['safe_pressure_bar'] * PA_PER_BAR)
+            self.tracking = TrackingMonitor(p['tracking_tolerance_bar'] * PA_PER_BAR,
+                                            p['tracking_timeout'])
             channel_map = (load_channel_map(p['channels_file']) if p['channels_file']
                            else ChannelMap.default())
             options = declare_params(self, {
@@ -84,15 +111,16 @@ class PressureDriverNode(Node):
         self.executor_kind = p['executor']
         self.backend_name = p['backend']
         self.max_write_errors = p['max_write_errors']
+        self.command_depth = p['command_depth']
         self.exit_code = None
+        self.lost = None   # why the backend was lost, and whether the safe state went out
         self.write_errors = self.read_errors = self._consecutive_errors = 0
         self.measured = None
         self.stuck = []
+        self.drops = DropCounter()
         self._last_log = ('', 0.0)
-        self._reported = (0, 0, 0)
+        self._reported = (0, 0, 0, 0)
         self.sup = Supervisor(self.limits, time.monotonic())
-        self.tracking = TrackingMonitor(p['tracking_tolerance_bar'] * PA_PER_BAR,
-                                        p['tracking_timeout'])
         try:
             self.backend.write(self.sup.output)
         except BackendError as err:
@@ -102,8 +130,8 @@ class PressureDriverNode(Node):
         self.measured_pub = self.create_publisher(Float64MultiArray, 'pressure/measured',
                                                   COMMAND_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
-        self.create_subscription(
-            Float64MultiArray, 'pressure/command', self._on_command,
+        self.command_sub = self.create_subscription(
+            Float64MultiArray, 'pressure/command', WithInfo(self._on_command),
             QoSProfile(depth=p['command_depth'], reliability=ReliabilityPolicy.RELIABLE))
         self.create_subscription(Bool, 'estop', self._on_estop_topic, COMMAND_QOS)
         self.create_service(Trigger, '~/estop', self._on_estop_service)
@@ -127,8 +155,15 @@ class PressureDriverNode(Node):
 
     # --- commands and e-stop ------------------------------------------------------------
 
-    def _on_command(self, msg):
+    def _on_command(self, msg, info):
         now = time.monotonic()
+        dropped = self.drops.dropped
+        self.drops.update(info.get('publication_sequence_number'),
+                          self.command_sub.get_publisher_count)
+        if self.drops.dropped > dropped:
+            self.get_logger().warning(
+                f'{self.drops.dropped} commands dropped so far: the command queue '
+                f'(command_depth {self.command_depth}) overflowed', throttle_duration_sec=5.0)
         refused = self.sup.refused
         try:
             values = pressures_from_msg(msg)
@@ -191,7 +226,23 @@ class PressureDriverNode(Node):
         if self.measured is not None:
             self.measured_pub.publish(pressure_msg(self.measured))
             stuck = self.tracking.update(self.sup.output, self.measured, now)
-            self.stuck = [channel_name(i) for i in stuck.nonzero()[0]]
+            self._log_stuck([channel_name(i) for i in stuck.nonzero()[0]], stuck)
+
+    def _log_stuck(self, names, mask):
+        """Log stuck channels at once when the set changes, then every few seconds."""
+        log = self.get_logger()
+        if names:
+            out, measured = self.sup.output, self.measured
+            text = 'not following the setpoint: ' + ', '.join(
+                f'{channel_name(i)} (setpoint {bar_text(out[i])} bar, measured '
+                f'{bar_text(measured[i])} bar)' for i in mask.nonzero()[0])
+            if names != self.stuck:
+                log.warning(text)
+            else:
+                log.warning(text, throttle_duration_sec=STUCK_LOG_PERIOD_S)
+        elif self.stuck:
+            log.info(f'following the setpoint again: {" ".join(self.stuck)}')
+        self.stuck = names
 
     def _write(self, setpoints):
         try:
@@ -208,10 +259,17 @@ class PressureDriverNode(Node):
             self._consecutive_errors = 0
 
     def _lose_backend(self, why):
+        """Write the safe state, report ERROR on /diagnostics and have run_node exit 1."""
         if self.sup.state is State.FAULT:
             return
-        self.sup.fault()
-        self.get_logger().error(f'backend lost ({why}): writing the safe state and exiting')
+        try:
+            self.backend.write(self.sup.fault())
+            self.lost = (str(why), 'safe state written')
+        except BackendError as err:
+            self.lost = (str(why), f'could not write the safe state: {err}')
+        self.get_logger().error(f'backend lost ({why}): {self.lost[1]}; exiting')
+        self._publish_diagnostics()
+        self.diag_pub.wait_for_all_acked(Duration(seconds=1.0))
         self.exit_code = 1  # run_node stops spinning and calls on_shutdown
 
     def on_shutdown(self):
@@ -219,11 +277,14 @@ class PressureDriverNode(Node):
         try:
             self.backend.write(self.sup.go_safe())
             self.get_logger().info(
-                f'shutdown: wrote the safe state ({self.limits.safe_pa / PA_PER_BAR:g} bar)')
+                f'shutdown: wrote the safe state ({bar_text(self.limits.safe_pa)} bar)')
         except BackendError as err:
             self.get_logger().error(f'shutdown: could not write the safe state: {err}')
         finally:
             self.backend.close()
+            self.get_logger().info(
+                f'commands: {self.sup.accepted} accepted, {self.sup.refused} refused, '
+                f'{self.drops.dropped} dropped')
 
     # --- diagnostics --------------------------------------------------------------------
 
@@ -231,9 +292,9 @@ class PressureDriverNode(Node):
         now = time.monotonic()
         sup = self.sup
         level, message = self._summary(now)
-        counts = (sup.refused, self.write_errors, self.read_errors)
+        counts = (sup.refused, self.drops.dropped, self.write_errors, self.read_errors)
         news = [f'{new - old} {what} since last report' for new, old, what in
-                zip(counts, self._reported, ('refused', 'write errors', 'read errors'))
+                zip(counts, self._reported, ('refused', 'dropped', 'write errors', 'read errors'))
                 if new > old]
         self._reported = counts
         if news and level == 'ok':
@@ -243,6 +304,8 @@ class PressureDriverNode(Node):
             'link': 'lost' if sup.state is State.FAULT else 'ok',
             'command age (s)': f'{sup.command_age(now):.3f}',
             'commands accepted': sup.accepted, 'commands refused': sup.refused,
+            'commands dropped': self.drops.dropped,
+            'drop gaps not counted (several publishers)': self.drops.uncounted,
             'last refusal': sup.last_refusal or '', 'commands ignored while latched': sup.ignored,
             'write errors': self.write_errors, 'read errors': self.read_errors,
             'stuck channels': ' '.join(self.stuck),
@@ -265,7 +328,7 @@ class PressureDriverNode(Node):
     def _summary(self, now):
         state = self.sup.state
         if state is State.FAULT:
-            return 'error', 'backend lost: safe state written'
+            return 'error', 'backend lost ({}): {}'.format(*self.lost)
         if state is State.ESTOP:
             return 'error', 'e-stop latched: safe pressure until ~/reset'
         if state is State.STALE:
