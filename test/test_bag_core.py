@@ -7,6 +7,7 @@ mcap-ros2-support then read and decode every message back.
 """
 
 import math
+import os
 from pathlib import Path
 import shutil
 import struct
@@ -363,17 +364,123 @@ def test_corrupt_chunk_is_skipped_and_the_rest_plays(tmp_path):
     assert 'chunk' in reader.problems[0].message
 
 
-def test_not_an_mcap_file(tmp_path):
-    path = tmp_path / 'junk.mcap'
-    path.write_bytes(b'not an mcap file at all')
-    reader = open_bag(path)
-    assert list(reader) == []
-    assert reader.problems[0].offset == 0 and 'magic' in reader.problems[0].message
-    with pytest.raises(FileNotFoundError):
-        open_bag(tmp_path / 'missing')
-    (tmp_path / 'empty').mkdir()
-    with pytest.raises(ValueError, match='no metadata.yaml'):
-        open_bag(tmp_path / 'empty')
+def not_bags(root):
+    """Things that are not bags, each with what the error must say: {path: text}."""
+    root.mkdir()
+    (root / 'junk.mcap').write_bytes(np.random.default_rng(9).bytes(4096))
+    (root / 'empty.mcap').write_bytes(b'')
+    write_sample_bag(root / 'gone', n=2)
+    (root / 'gone' / 'gone_0.mcap').unlink()
+    (root / 'folder').mkdir()
+    (root / 'folder' / 'notes.txt').write_text('no bag here')
+    return {root / 'junk.mcap': 'not an MCAP file', root / 'empty.mcap': 'empty file',
+            root / 'gone': 'listed in metadata.yaml but missing',
+            root / 'folder': 'no metadata.yaml and no .mcap files',
+            root / 'missing': 'no bag at'}
+
+
+def test_not_a_bag_fails_at_open_saying_why(tmp_path):
+    for path, why in not_bags(tmp_path / 'x').items():
+        with pytest.raises((ValueError, FileNotFoundError), match=why):
+            open_bag(path)
+    # A split bag with one good file plays it and reports the other.
+    bag = tmp_path / 'half'
+    write_sample_bag(bag, n=3)
+    (bag / 'half_1.mcap').write_bytes(b'garbage')
+    info = yaml.safe_load((bag / 'metadata.yaml').read_text())
+    info['rosbag2_bagfile_information']['relative_file_paths'].append('half_1.mcap')
+    (bag / 'metadata.yaml').write_text(yaml.safe_dump(info))
+    reader = open_bag(bag)
+    assert len(list(reader)) == 6
+    assert [(Path(p.path).name, p.message) for p in reader.problems] == [
+        ('half_1.mcap', 'not an MCAP file (bad magic)')]
+
+
+def tetrabot(*args, block=(), timeout=60):
+    """
+    Run the ``tetrabot`` command line in a fresh interpreter; return (status, stderr).
+
+    ``block`` lists modules made unimportable (``sys.modules[name] = None``), as on
+    a machine without them.
+    """
+    import subprocess
+    import sys
+
+    code = ('import sys\n'
+            f'for name in {list(block)!r}:\n'
+            '    sys.modules[name] = None\n'
+            'from tetrabot_ros.cli import main\n'
+            f'sys.exit(main({list(map(str, args))!r}))\n')
+    done = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=timeout)
+    return done.returncode, done.stderr
+
+
+def test_replay_of_a_non_bag_exits_1_with_one_line(tmp_path):
+    for path, why in not_bags(tmp_path / 'x').items():
+        status, err = tetrabot('replay', path)
+        assert status == 1 and err.count('\n') == 1 and why in err, (path, err)
+        assert err.startswith('tetrabot replay: error: ')
+
+
+def test_record_into_an_unwritable_place_says_so(tmp_path):
+    cases = {'/dev/full': 'cannot create the folder /dev/full: it exists and is not a folder',
+             tmp_path / 'file' / 'bag': 'Not a directory',
+             tmp_path / 'file' / 'bag.mcap': f'folder {tmp_path / "file"}: it exists and is not',
+             '/proc/tetrabot_bag/x': 'cannot create the folder /proc/tetrabot_bag/x'}
+    (tmp_path / 'file').write_text('')
+    if os.geteuid() != 0:  # root writes into read-only folders
+        (tmp_path / 'ro').mkdir(mode=0o555)
+        cases[tmp_path / 'ro' / 'bag'] = 'Permission denied'
+    (tmp_path / 'full').mkdir()
+    (tmp_path / 'full' / 'x').write_text('')
+    cases[tmp_path / 'full'] = 'already exists and is not empty'
+    for path, why in cases.items():
+        status, err = tetrabot('record', '-o', path)
+        assert status == 1 and err.count('\n') == 1 and why in err, (path, err)
+        assert 'not empty' not in err or path == tmp_path / 'full', err
+
+
+def test_bag_commands_without_the_bag_extra_say_how_to_install(tmp_path):
+    from tetrabot_ros.bag import INSTALL
+
+    write_sample_bag(tmp_path / 'bag', n=2)
+    cases = [
+        (['mcap'], ['record', '-o', tmp_path / 'rec'], 'mcap'),
+        (['zstandard'], ['record', '-o', tmp_path / 'rec'], 'zstandard'),
+        (['lz4'], ['record', '-o', tmp_path / 'rec', '--compression', 'lz4'], 'lz4'),
+        (['mcap'], ['replay', tmp_path / 'bag'], 'mcap'),
+        (['lz4', 'zstandard'], ['replay', tmp_path / 'bag'], 'zstandard and lz4'),
+        (['mcap'], ['offline', tmp_path / 'bag', '-o', tmp_path / 'off'], 'mcap'),
+        (['mcap_ros2'], ['offline', tmp_path / 'bag', '-o', tmp_path / 'off'],
+         'mcap-ros2-support'),
+    ]
+    for block, args, missing in cases:
+        status, err = tetrabot(*args, block=block)
+        assert status == 1 and err.count('\n') == 1, (block, args, err)
+        assert f': error: {missing} not installed' in err and INSTALL in err, err
+    assert not (tmp_path / 'rec').exists() and not (tmp_path / 'off').exists()
+    # The rest of the package does not need it.
+    everything = ['mcap', 'mcap_ros2', 'zstandard', 'lz4']
+    status, err = tetrabot('gait', '--mode', 'forward', '--every', '50', block=everything)
+    assert status == 0, err
+
+
+def test_reader_without_the_codec_of_a_chunk_says_so_not_damaged(tmp_path):
+    import subprocess
+    import sys
+
+    write_sample_bag(tmp_path / 'z', n=2, compression='zstd')
+    code = ('import sys\n'
+            "sys.modules['zstandard'] = None\n"
+            'from tetrabot_ros.bag import BagExtraMissing, open_bag\n'
+            'try:\n'
+            f'    list(open_bag({str(tmp_path / "z")!r}))\n'
+            'except BagExtraMissing as err:\n'
+            '    print(err)\n')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         timeout=60).stdout
+    assert out.startswith('zstandard not installed'), out
 
 
 # -- bags as rosbag2 writes them (built by hand from rosbag2's source, see the report) -------

@@ -118,6 +118,57 @@ def test_record_all_topics_until_sigint_loses_nothing(ros_env, ros_node, start_n
         endpoint.topic_type_hash)
 
 
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+                         ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
+def test_record_ends_at_the_signal_and_closes_the_bag(ros_env, ros_node, start_node, tmp_path,
+                                                      sig):
+    """
+    A steady 20 Hz topic, then a signal: received before it is kept, nothing after it.
+
+    The bag is closed (summary, metadata.yaml) whichever of the three signals a user,
+    a demo or a closing terminal sends.
+    """
+    out = tmp_path / 'steady'
+    rec = start_node('tetrabot', args=['record', '-o', str(out), '/bag_test/steady'])
+    pub = ros_node.create_publisher(String, '/bag_test/steady', 10)
+    wait_matched(ros_node, [pub])
+    sent = []  # (time.time_ns() at publish, payload)
+    next_at = [time.monotonic()]
+
+    def publish_until(condition, deadline):  # every 50 ms, one cadence across the signal
+        while not condition() and time.monotonic() < deadline:
+            if time.monotonic() >= next_at[0]:
+                data = f'steady {len(sent)}'
+                sent.append((time.time_ns(), data))
+                pub.publish(String(data=data))
+                next_at[0] += 0.05
+            time.sleep(0.002)
+
+    publish_until(lambda: False, time.monotonic() + 2.0)
+    signal_ns, signalled = time.time_ns(), time.monotonic()
+    rec.signal(sig)
+    publish_until(lambda: rec.proc.poll() is not None, signalled + 20.0)
+    exit_s = time.monotonic() - signalled
+    assert rec.wait(timeout=1) == 0, rec.output()
+    assert exit_s < 2.0, rec.output()  # the goal is 0.5 s; the figure is printed
+    assert (out / 'metadata.yaml').is_file(), rec.output()
+    reader = open_bag(out)
+    assert reader.problems == []  # summary and footer complete
+    with AnyReader([out], default_typestore=TS) as bag:
+        got = [(t, bag.deserialize(raw, c.msgtype).data) for c, t, raw in bag.messages()]
+    before = sum(t < signal_ns for t, _ in sent)
+    print(f'\n{signal.Signals(sig).name}: exit {exit_s:.3f} s after the signal; last message '
+          f'received {(got[-1][0] - signal_ns) / 1e6:+.1f} ms from it; {len(got)} recorded '
+          f'of {before} sent before it')
+    # Log time is the receive time; 20 ms allow for delivering the signal on a busy machine.
+    late = [(t - signal_ns) / 1e6 for t, _ in got if t > signal_ns + 20_000_000]
+    assert late == [], f'recorded messages received {late} ms after the signal'
+    # Everything sent well before the signal was received before it (loopback, reliable).
+    expected = [data for t, data in sent if t < signal_ns - 300_000_000]
+    assert [data for _, data in got][:len(expected)] == expected
+    assert len(expected) >= 30
+
+
 def test_record_named_topic_only(ros_env, ros_node, start_node, tmp_path):
     out = tmp_path / 'named'
     rec = start_node('tetrabot', args=['record', '-o', str(out), 'bag_test/wanted',

@@ -145,6 +145,9 @@ class JoyInput:
 
 def decoders(reader):
     """Return {topic: decode(bytes) -> message} for every topic of a BagReader with a schema."""
+    from .bag import require_extra
+
+    require_extra('mcap_ros2')
     from mcap_ros2._dynamic import generate_dynamic
 
     out = {}
@@ -341,9 +344,10 @@ def pressure_message(values_pa):
 
 def write_outputs(outputs, path, namespace='', compression='zstd', custom_data=None):
     """Write ``outputs`` to a new bag at ``path`` (our BagWriter); topics under ``namespace``."""
-    from mcap_ros2._dynamic import serialize_dynamic
+    from .bag import BagWriter, qos_profile, require_extra
 
-    from .bag import BagWriter, qos_profile
+    require_extra('mcap_ros2')
+    from mcap_ros2._dynamic import serialize_dynamic
 
     namespace = namespace.rstrip('/')
     messages = []

@@ -33,6 +33,9 @@ def register(subparsers):
 def run(args):
     """Run the offline mode; return the exit status."""
     from . import offline
+    from .bag import require_extra
+
+    require_extra()  # reads any bag, decodes with mcap-ros2-support, writes zstd
 
     config = offline.OfflineConfig.graph(extra_files=args.config,
                                          daq_joystick=not args.no_daq_console)

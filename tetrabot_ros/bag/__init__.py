@@ -29,7 +29,36 @@ _EXPORTS = {
     'adapt_request_to_offers': 'qos', 'adapt_offer_to_recorded_offers': 'qos',
     'read_metadata_yaml': 'metadata',
 }
-__all__ = sorted(_EXPORTS)
+__all__ = sorted(_EXPORTS) + ['BagExtraMissing', 'require_extra']
+
+#: The ``bag`` extra: what to import for each part -> its pip name.
+EXTRA = {'mcap': ('mcap', 'mcap'), 'mcap_ros2': ('mcap_ros2', 'mcap-ros2-support'),
+         'zstandard': ('zstandard', 'zstandard'), 'lz4': ('lz4.frame', 'lz4')}
+INSTALL = 'pip install mcap mcap-ros2-support zstandard lz4'
+
+
+class BagExtraMissing(OSError):
+    """A package of the ``bag`` extra is not installed (the message says how to install it)."""
+
+
+def require_extra(*parts):
+    """
+    Import the ``parts`` of the bag extra (default: all of :data:`EXTRA`).
+
+    Raises BagExtraMissing, with a one-line message naming what is missing and the
+    install command, if one does not import.
+    """
+    missing = []
+    for part in parts or EXTRA:
+        module, pip_name = EXTRA[part]
+        try:
+            importlib.import_module(module)
+        except ImportError:
+            missing.append(pip_name)
+    if missing:
+        raise BagExtraMissing(
+            f'{" and ".join(missing)} not installed, which bags need: {INSTALL} (in a '
+            "virtualenv; on a ROS 2 lab PC rosdep installs them, see the README's Install)")
 
 
 def __getattr__(name):

@@ -139,19 +139,42 @@ def qos_from_dict(profile):
         avoid_ros_namespace_conventions=profile['avoid_ros_namespace_conventions'])
 
 
-def _require_bag_extra():
-    try:
-        import mcap  # noqa: F401
-        import zstandard  # noqa: F401
-    except ImportError as err:
-        raise OSError(f'{err.name} is not installed: pip install "tetrabot_ros[bag]"') from None
+class StopSignal:
+    """Set by the first stop signal, with the wall time (ns) at which it came."""
+
+    def __init__(self):
+        import threading
+
+        self.event = threading.Event()
+        self.time_ns = None
+        self.on_trip = []  # called at each trip, e.g. to wake an executor
+
+    def trip(self):
+        """Note the time of the first call, set the event, call ``on_trip``."""
+        import time
+
+        if self.time_ns is None:
+            self.time_ns = time.time_ns()
+        self.event.set()
+        for callback in self.on_trip:
+            callback()
+
+    def is_set(self):
+        """Whether a stop came."""
+        return self.event.is_set()
 
 
 def _own_signals(stop, extra=None):
-    """Route SIGINT/SIGTERM to ``stop`` (and SIGUSR1 to ``extra``); return the old handlers."""
+    """
+    Route SIGINT, SIGTERM and SIGHUP to ``stop.trip`` (SIGUSR1 to ``extra``).
+
+    Ctrl-C, a ``kill`` (or a demo stopping us) and a closed terminal all end the
+    run cleanly. Returns the old handlers.
+    """
     import signal
 
-    handlers = {signal.SIGINT: lambda *_: stop.set(), signal.SIGTERM: lambda *_: stop.set()}
+    handlers = {getattr(signal, name): lambda *_: stop.trip()
+                for name in ('SIGINT', 'SIGTERM', 'SIGHUP') if hasattr(signal, name)}
     if extra is not None and hasattr(signal, 'SIGUSR1'):
         handlers[signal.SIGUSR1] = lambda *_: extra()
     return {sig: signal.signal(sig, handler) for sig, handler in handlers.items()}
@@ -167,16 +190,23 @@ def _restore_signals(previous):
 # -- record ----------------------------------------------------------------------------
 
 class Recorder:
-    """Subscribes (raw) to the topics that match and writes every message to a BagWriter."""
+    """
+    Subscribes (raw) to the topics that match and writes every message to a BagWriter.
+
+    A message is written if rmw received it before the stop (``stop.time_ns``): its
+    log time is its receive time, so the bag ends at the signal.
+    """
 
     def __init__(self, node, writer, topics=(), regex='', exclude_regex='',
-                 include_hidden=False):
+                 include_hidden=False, stop=None):
         import re
 
         from rclpy.expand_topic_name import expand_topic_name
 
         self.node = node
         self.writer = writer
+        self.stop = stop if stop is not None else StopSignal()
+        self.dropped = 0
         self.requested = {expand_topic_name(t, node.get_name(), node.get_namespace())
                           for t in topics}
         self.regex = re.compile(regex) if regex else None
@@ -238,24 +268,38 @@ class Recorder:
             self.node.get_logger().info(f"Subscribed to topic '{name}'")
 
     def _on_message(self, topic, data, info):
+        """Write one message received before the stop; return whether it was."""
         import time
 
         now = time.time_ns()
         received = info.get('received_timestamp') or 0
         log_time = received if received and abs(received - now) < 10 ** 10 else now
+        stop_ns = self.stop.time_ns
+        if stop_ns is not None and log_time > stop_ns:
+            self.dropped += 1
+            return False
         self.writer.write(topic, data, log_time, info.get('source_timestamp') or log_time)
+        return True
 
-    def drain(self, executor, quiet=0.2, max_seconds=2.0):
-        """Take the messages already received after a stop, until ``quiet`` s bring none."""
+    def drain(self, budget=0.3):
+        """
+        After the stop, write what rmw had received before it; take for at most ``budget`` s.
+
+        Takes from each subscription's queue, never waiting, until it is empty: a
+        message still to come would have been received after the stop.
+        """
         import time
 
-        now = time.monotonic()
-        deadline, last_new = now + max_seconds, now
-        last = self.writer.message_count
-        while time.monotonic() < deadline and time.monotonic() - last_new < quiet:
-            executor.spin_once(timeout_sec=0.01)
-            if self.writer.message_count != last:
-                last, last_new = self.writer.message_count, time.monotonic()
+        deadline = time.monotonic() + budget
+        pending = dict(self.subscriptions)
+        while pending and time.monotonic() < deadline:
+            for topic, sub in list(pending.items()):
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, sub.raw)
+                if taken is None:
+                    del pending[topic]
+                else:
+                    self._on_message(topic, *taken)
 
     def close(self):
         """Stop receiving."""
@@ -264,47 +308,83 @@ class Recorder:
 
 
 def run_record(args):
-    """Record until SIGINT/SIGTERM, then close the bag; return the exit status."""
-    import threading
+    """Record until SIGINT, SIGTERM or SIGHUP, then close the bag; return the exit status."""
+    stop = StopSignal()
+    previous = _own_signals(stop)  # before the bag exists: it is always closed
+    try:
+        from tetrabot_ros.bag.writer import BagWriter, default_bag_name
 
-    _require_bag_extra()
-    from tetrabot_ros.bag.writer import BagWriter, default_bag_name
+        writer = BagWriter(args.output or default_bag_name(), compression=args.compression)
+        try:
+            _record(args, writer, stop)
+        finally:
+            info = writer.close()
+    finally:
+        _restore_signals(previous)
+    where = writer.directory or writer.mcap_path
+    try:
+        print(f'Recorded {info["message_count"]} messages on '
+              f'{len(info["topics_with_message_count"])} topics to {where}', flush=True)
+    except OSError:
+        pass  # the terminal went away (SIGHUP); the bag is closed
+    return 0
+
+
+def _record(args, writer, stop):
+    """
+    Spin the recorder until ``stop``, then drain it.
+
+    The executor spins in a thread so that the main thread, waiting for it, runs the
+    signal handler (notes the stop time, wakes the executor) the moment a signal comes.
+    """
+    import threading
 
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.signals import SignalHandlerOptions
 
-    writer = BagWriter(args.output or default_bag_name(), compression=args.compression)
-    stop = threading.Event()
-    previous = _own_signals(stop)
     rclpy.init(args=['tetrabot_record'], signal_handler_options=SignalHandlerOptions.NO)
-    node = recorder = None
+    node = recorder = executor = None
+    failed = []
     try:
         node = rclpy.create_node('tetrabot_recorder')
         recorder = Recorder(node, writer, args.topics, args.regex, args.exclude_regex,
-                            args.include_hidden_topics)
+                            args.include_hidden_topics, stop=stop)
         node.create_timer(max(args.polling_interval, 1) / 1000.0, recorder.discover)
         if args.flush_interval > 0:
             node.create_timer(args.flush_interval, writer.flush)
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         node.get_logger().info(f'Recording to {writer.directory or writer.mcap_path}')
-        recorder.discover()
-        while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.05)
-        recorder.drain(executor)
+
+        def spin():
+            try:
+                recorder.discover()
+                while not stop.is_set():
+                    executor.spin_once(timeout_sec=0.1)
+            except BaseException as err:  # ends the recording, raised in the main thread
+                failed.append(err)
+                stop.trip()
+
+        stop.on_trip.append(executor.wake)
+        spinner = threading.Thread(target=spin, name='tetrabot_record_spin', daemon=True)
+        spinner.start()
+        spinner.join()  # a signal's handler runs at once in here
+        if failed:
+            raise failed[0]
+        recorder.drain()
+        if recorder.dropped:
+            node.get_logger().info(f'{recorder.dropped} messages received after the signal '
+                                   'were not recorded')
     finally:
+        stop.on_trip.clear()
         if recorder is not None:
             recorder.close()
-        info = writer.close()
+        if executor is not None:
+            executor.shutdown()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
-        _restore_signals(previous)
-    where = writer.directory or writer.mcap_path
-    print(f'Recorded {info["message_count"]} messages on '
-          f'{len(info["topics_with_message_count"])} topics to {where}', flush=True)
-    return 0
 
 
 # -- replay ----------------------------------------------------------------------------
@@ -426,10 +506,11 @@ class Player:
 
 def run_replay(args):
     """Play a bag; return the exit status."""
-    import threading
     import time
 
-    _require_bag_extra()
+    from tetrabot_ros.bag import require_extra
+
+    require_extra('mcap', 'zstandard', 'lz4')  # whatever the bag's chunks need
     from tetrabot_ros.bag.reader import open_bag
     from tetrabot_ros.bag.schedule import format_progress, paced, parse_remaps, ReplayScheduler
 
@@ -457,7 +538,7 @@ def run_replay(args):
     ros_args = ['tetrabot_replay', '--ros-args']
     for old, new in remaps.items():
         ros_args += ['--remap', f'{old}:={new}']
-    stop = threading.Event()
+    stop = StopSignal()
     toggles = []
     previous = _own_signals(stop, extra=lambda: toggles.append('pause'))
     rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)

@@ -23,6 +23,7 @@ import struct
 from typing import NamedTuple
 import zlib
 
+from tetrabot_ros.bag import BagExtraMissing, require_extra
 from tetrabot_ros.bag.metadata import METADATA_FILE, parse_info, read_metadata_yaml
 from tetrabot_ros.bag.metadata import topic_qos_from_info
 from tetrabot_ros.bag.msgdefs import normalize_type
@@ -30,6 +31,7 @@ from tetrabot_ros.bag.qos import load_profiles
 from tetrabot_ros.bag.writer import TopicInfo
 
 MAGIC = b'\x89MCAP0\r\n'
+_ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
 _OPCODES = {0x01: 'header', 0x02: 'footer', 0x03: 'schema', 0x04: 'channel', 0x05: 'message',
             0x06: 'chunk', 0x07: 'message index', 0x08: 'chunk index', 0x09: 'attachment',
             0x0A: 'attachment index', 0x0B: 'statistics', 0x0C: 'metadata',
@@ -80,9 +82,11 @@ def _decompress(compression, data, size):
     if compression == '':
         return data
     if compression == 'zstd':
+        require_extra('zstandard')
         import zstandard
         return zstandard.ZstdDecompressor().decompress(data, max_output_size=size)
     if compression == 'lz4':
+        require_extra('lz4')
         import lz4.frame
         return lz4.frame.decompress(data)
     raise ValueError(f'unsupported chunk compression {compression!r}')
@@ -117,12 +121,14 @@ class BagReader:
     """
 
     def __init__(self, path):
-        from mcap import records  # noqa: F401  (fail here, clearly, without the bag extra)
-
+        require_extra('mcap')
         self.path = Path(path)
         self.problems = []
         self.metadata = None
-        self.files = self._resolve(self.path)
+        self.files = [f for f in self._resolve(self.path) if self._is_mcap(f)]
+        if not self.files:
+            raise ValueError(f'{self.path} is not a bag: '
+                             + '; '.join(f'{p.path}: {p.message}' for p in self.problems))
         self._summaries = None
 
     # -- locating the files -------------------------------------------------------------
@@ -155,6 +161,20 @@ class BagReader:
             raise ValueError(f'{path}: no metadata.yaml and no .mcap files')
         return files
 
+    def _is_mcap(self, path):
+        """Whether ``path`` starts as an MCAP file (or a zstd frame); else say why."""
+        expected, what = (_ZSTD_MAGIC, 'zstd-compressed') if path.name.endswith('.zstd') else (
+            MAGIC, 'an MCAP file')
+        try:
+            with open(path, 'rb') as stream:
+                head = stream.read(len(expected))
+        except OSError as err:
+            self._problem(path, 0, f'cannot open: {err.strerror or err}')
+            return False
+        if head != expected:
+            self._problem(path, 0, 'empty file' if not head else f'not {what} (bad magic)')
+        return head == expected
+
     def _problem(self, path, offset, message):
         problem = BagProblem(str(path), offset, message)
         if problem not in self.problems:
@@ -163,6 +183,7 @@ class BagReader:
     @staticmethod
     def _open(path):
         if path.name.endswith('.zstd'):
+            require_extra('zstandard')
             import zstandard
             with open(path, 'rb') as raw:
                 return io.BytesIO(zstandard.ZstdDecompressor().stream_reader(raw).read())
@@ -193,6 +214,8 @@ class BagReader:
                         result.info = parse_info(record.metadata['serialized_metadata'])
                 result.complete = True
                 return result
+        except BagExtraMissing:
+            raise
         except (McapError, OSError, ValueError, struct.error, EOFError, KeyError):
             return None
 
@@ -343,6 +366,8 @@ class BagReader:
 
         try:
             stream = self._open(path)
+        except BagExtraMissing:
+            raise
         except OSError as err:
             self._problem(path, 0, f'cannot open: {err}')
             return
@@ -393,6 +418,8 @@ class BagReader:
         try:
             chunk = parse(chunk_cls, body)
             data = _decompress(chunk.compression, chunk.data, chunk.uncompressed_size)
+        except BagExtraMissing:
+            raise
         except Exception as err:
             self._problem(path, offset, f'{where} cannot be read ({err}); its messages are lost')
             return None, []

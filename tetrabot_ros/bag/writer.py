@@ -21,6 +21,7 @@ from tetrabot_ros.bag.msgdefs import message_definition, normalize_type, type_de
 from tetrabot_ros.bag.qos import dump_profiles, normalize_profile
 
 COMPRESSIONS = ('zstd', 'lz4', 'none')
+_COMPRESSION_MODULES = {'zstd': ('zstandard',), 'lz4': ('lz4',), 'none': ()}
 
 
 @dataclass
@@ -51,6 +52,23 @@ def _library_name():
     return f'tetrabot_ros (mcap-python/{mcap_version})'
 
 
+def _make_folder(path, empty=False):
+    """Create folder ``path`` (and parents); with ``empty``, an existing one must be empty."""
+    try:
+        if path.is_dir():
+            if empty and any(path.iterdir()):
+                raise FileExistsError(f'output folder {path} already exists and is not empty')
+            return
+        if os.path.lexists(path):
+            raise FileExistsError(f'cannot create the folder {path}: it exists and is not a '
+                                  'folder')
+        path.mkdir(parents=True)
+    except FileExistsError:
+        raise
+    except OSError as err:
+        raise type(err)(f'cannot create the folder {path}: {err.strerror or err}') from None
+
+
 class BagWriter:
     """
     Record messages (already CDR-serialized) into an MCAP bag.
@@ -66,28 +84,32 @@ class BagWriter:
 
     def __init__(self, path, compression='zstd', chunk_size=1024 * 1024, search_paths=None,
                  ros_distro=None, custom_data=None):
-        from mcap.well_known import Profile
-        from mcap.writer import CompressionType, Writer
+        from tetrabot_ros.bag import require_extra
 
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {COMPRESSIONS}, not {compression!r}')
+        require_extra('mcap', *_COMPRESSION_MODULES[compression])
+        from mcap.well_known import Profile
+        from mcap.writer import CompressionType, Writer
+
         path = Path(path)
         if path.suffix == '.mcap':
             self.directory = None
             self.mcap_path = path
-            if path.exists():
+            if os.path.lexists(path):
                 raise FileExistsError(f'{path} already exists')
-            path.parent.mkdir(parents=True, exist_ok=True)
+            _make_folder(path.parent)
         else:
-            if path.exists() and (not path.is_dir() or any(path.iterdir())):
-                raise FileExistsError(f'output folder {path} already exists and is not empty')
-            path.mkdir(parents=True, exist_ok=True)
+            _make_folder(path, empty=True)
             self.directory = path
             self.mcap_path = path / f'{path.name}_0.mcap'
         self._search_paths = search_paths
         self._ros_distro = ros_distro
         self._custom_data = custom_data
-        self._stream = open(self.mcap_path, 'xb')
+        try:
+            self._stream = open(self.mcap_path, 'xb')
+        except OSError as err:
+            raise type(err)(f'cannot write {self.mcap_path}: {err.strerror or err}') from None
         kind = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
                 'none': CompressionType.NONE}[compression]
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=kind)
