@@ -13,10 +13,6 @@ usage: bench_driver_soak.py [--seconds 60] [--rate 1000] [--warmup 5] [--depth 1
 import argparse
 import os
 from pathlib import Path
-import random
-import shutil
-import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -25,9 +21,12 @@ import numpy as np
 import psutil
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray
+from tetrabot_ros.domains import domain_for_run, loopback_env
 from tetrabot_ros.hardware.mock import read_record
 from tetrabot_ros.nodes.messages import pressure_msg
+from tetrabot_ros.processes import Children, executable, run_main
 
 SAFE = 0.5e5
 STEP = 0.25
@@ -51,8 +50,7 @@ def decode(rows):
 
 def driver_command(record, depth):
     """Return the argv of the driver under test."""
-    exe = shutil.which('pressure_driver', path=str(Path(sys.executable).parent)) or \
-        shutil.which('pressure_driver')
+    exe = executable('pressure_driver')
     config = Path(__file__).resolve().parents[1] / 'config' / 'driver.yaml'
     return [exe, '--ros-args', '--params-file', str(config),
             '-p', f'mock.record_path:={record}', '-p', 'command_timeout:=2.0',
@@ -85,39 +83,37 @@ def main(argv=None):
                         help='command queue depth of both ends (default 100: 0.1 s at 1 kHz, '
                              'as depth 10 is at the gait generator 100 Hz)')
     args = parser.parse_args(argv)
-    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(150, 229)))
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     count = int(args.seconds * args.rate)
     tmp = Path(tempfile.mkdtemp(prefix='soak-'))
     record = tmp / 'record.csv'
-    log = open(tmp / 'driver.log', 'wb')
-    proc = subprocess.Popen(driver_command(record, args.depth), stdout=log,
-                            stderr=subprocess.STDOUT)
-    driver = psutil.Process(proc.pid)
-    rclpy.init()
-    node = rclpy.create_node('soak_publisher')
-    pub = node.create_publisher(Float64MultiArray, 'pressure/command',
-                                QoSProfile(depth=args.depth,
-                                           reliability=ReliabilityPolicy.RELIABLE))
-    try:
-        deadline = time.monotonic() + 30
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
-        if pub.get_subscription_count() == 0:
-            raise SystemExit(f'driver did not subscribe; log in {tmp}')
-        time.sleep(0.5)
-        me = psutil.Process()
-        cpu0 = (driver.cpu_times(), me.cpu_times(), time.monotonic())
-        samples = []
-        wall, rss = publish(node, pub, count, args.rate, driver, samples, args.warmup)
-        cpu1 = (driver.cpu_times(), me.cpu_times(), time.monotonic())
-        time.sleep(1.0)  # let the last commands land
-    finally:
-        proc.send_signal(signal.SIGINT)
-        code = proc.wait(timeout=20)
-        node.destroy_node()
-        rclpy.shutdown()
-        log.close()
+    with domain_for_run() as domain, Children(timeout=20) as children:
+        os.environ.update(loopback_env(domain))
+        proc = children.start('pressure_driver', driver_command(record, args.depth),
+                              log=tmp / 'driver.log')
+        driver = psutil.Process(proc.pid)
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)   # signals: Children's
+        node = rclpy.create_node('soak_publisher')
+        pub = node.create_publisher(Float64MultiArray, 'pressure/command',
+                                    QoSProfile(depth=args.depth,
+                                               reliability=ReliabilityPolicy.RELIABLE))
+        try:
+            deadline = time.monotonic() + 30
+            while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            if pub.get_subscription_count() == 0:
+                raise SystemExit(f'driver did not subscribe; log in {tmp}')
+            time.sleep(0.5)
+            me = psutil.Process()
+            cpu0 = (driver.cpu_times(), me.cpu_times(), time.monotonic())
+            samples = []
+            wall, rss = publish(node, pub, count, args.rate, driver, samples, args.warmup)
+            cpu1 = (driver.cpu_times(), me.cpu_times(), time.monotonic())
+            time.sleep(1.0)  # let the last commands land
+        finally:
+            children.stop()
+            node.destroy_node()
+            rclpy.shutdown()
+    code = proc.returncode
     seqs = [s for s in decode(read_record(record).pa) if s >= 0]
     lost = count - len(set(seqs))
     reordered = sum(1 for a, b in zip(seqs, seqs[1:]) if b <= a)
@@ -145,4 +141,4 @@ def main(argv=None):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_main(main))

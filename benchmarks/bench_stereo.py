@@ -18,14 +18,15 @@ Run: ``python benchmarks/bench_stereo.py [--frames N] [--seconds S] [--no-dds]``
 import argparse
 import os
 from pathlib import Path
-import subprocess
+import sys
 import tempfile
 import time
 
 import cv2
 import numpy as np
 
-from tetrabot_ros.processes import executable, stop_processes
+from tetrabot_ros.domains import domain_for_run, loopback_env
+from tetrabot_ros.processes import Children, executable, run_main
 from tetrabot_ros.vision import synthetic
 from tetrabot_ros.vision.calibration import rectify_pair
 from tetrabot_ros.vision.camera_info import write_calibration
@@ -92,24 +93,22 @@ def bench_dds(calibration, frame, seconds, warmup=3.0):
     """Print frames dropped and stamp-to-depth latency of the two nodes at 60 fps."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
+    from rclpy.signals import SignalHandlerOptions
     from sensor_msgs.msg import CameraInfo, Image
 
-    env = dict(os.environ, ROS_DOMAIN_ID=str(200 + os.getpid() % 30),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    os.environ.update(env)
-    with tempfile.TemporaryDirectory() as tmp:
+    with tempfile.TemporaryDirectory() as tmp, domain_for_run() as domain, \
+            Children() as children:
+        os.environ.update(loopback_env(domain))
         paths = [str(write_calibration(Path(tmp) / f'{side}.yaml', c))
                  for side, c in zip(('left', 'right'), calibration)]
         video = Path(tmp) / 'scene.avi'
         # raw I420: decoding costs about what a camera's MJPG does (FFV1 costs 4x more)
         synthetic.write_video(video, [frame] * 120, fps=60, codecs=('I420', 'MJPG'))
-        camera_argv = [executable('stereo_camera'), '--ros-args', '-p', f'video_file:={video}',
-                       '-p', f'left_calibration:={paths[0]}', '-p',
-                       f'right_calibration:={paths[1]}', '-p', 'fps:=60.0']
-        procs = [subprocess.Popen(argv, env=env, stdout=subprocess.DEVNULL,
-                                  stderr=subprocess.DEVNULL)
-                 for argv in (camera_argv, [executable('stereo_depth')])]
-        rclpy.init()
+        procs = [children.start('stereo_camera', [
+            executable('stereo_camera'), '--ros-args', '-p', f'video_file:={video}',
+            '-p', f'left_calibration:={paths[0]}', '-p', f'right_calibration:={paths[1]}',
+            '-p', 'fps:=60.0']), children.start('stereo_depth', [executable('stereo_depth')])]
+        rclpy.init(signal_handler_options=SignalHandlerOptions.NO)   # signals: Children's
         node = rclpy.create_node('bench_stereo_probe')
         camera_stamps, depth = set(), {}
 
@@ -139,7 +138,7 @@ def bench_dds(calibration, frame, seconds, warmup=3.0):
         finally:
             node.destroy_node()
             rclpy.shutdown()
-            stop_processes(procs)
+            children.stop()
     window = sorted(s for s in camera_stamps if start <= s < end)
     if not window:
         print('DDS: no camera frames arrived; are the executables installed?')
@@ -170,4 +169,4 @@ def main():
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(run_main(main))

@@ -23,8 +23,6 @@ import json
 import math
 import os
 from pathlib import Path
-import random
-import subprocess
 import sys
 import tempfile
 import time
@@ -33,9 +31,11 @@ import numpy as np
 import psutil
 import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64MultiArray
-from tetrabot_ros.processes import executable, stop_processes
+from tetrabot_ros.domains import domain_for_run, loopback_env
+from tetrabot_ros.processes import Children, executable, run_main
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
@@ -142,31 +142,14 @@ def stats(values):
             'max': float(np.max(values)), 'n': int(len(values))}
 
 
-def main(argv=None):
-    """Run both phases, print the figures, return 1 if a goal is missed."""
-    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
-    parser.add_argument('--seconds', type=float, default=60.0, help='per phase (default 60)')
-    parser.add_argument('--rate', type=float, default=100.0, help='Joy rate in phase 1 [Hz]')
-    parser.add_argument('--rt', action='store_true',
-                        help='run the nodes under chrt --fifo 10 (needs the privilege)')
-    parser.add_argument('--json', type=Path, help='also write the figures here')
-    args = parser.parse_args(argv)
-    os.environ.setdefault('ROS_DOMAIN_ID', str(random.randint(150, 229)))
-    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    ns = f'/bench{os.getpid()}'
-    tmp = Path(tempfile.mkdtemp(prefix='bench-teleop-'))
-    params = ['--params-file', str(CONFIG / 'tetrabot.yaml'),
-              '--params-file', str(CONFIG / 'teleop.yaml')]
-    procs, logs = {}, []
-    load = os.getloadavg()
+def measure(args, ns, params, tmp, children):
+    """Start the two nodes as ``children``, run both phases and return the figures."""
+    procs = {}
     for name in ('gait_generator', 'joystick_mapper'):
-        log = open(tmp / f'{name}.log', 'wb')
-        logs.append(log)
         prefix = ['chrt', '--fifo', '10'] if args.rt else []
-        procs[name] = subprocess.Popen([*prefix, executable(name), '--ros-args', '-r',
-                                        f'__ns:={ns}', *params],
-                                       stdout=log, stderr=subprocess.STDOUT)
-    rclpy.init()
+        procs[name] = children.start(name, [*prefix, executable(name), '--ros-args', '-r',
+                                            f'__ns:={ns}', *params], log=tmp / f'{name}.log')
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)   # signals: Children's
     node = rclpy.create_node('bench_teleop')
     pub = node.create_publisher(Joy, f'{ns}/joy', 10)
     rec = Recorder(node, ns)
@@ -205,11 +188,29 @@ def main(argv=None):
                 figures['steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
                 figures['cpu_percent_jitter_phase'] = cpu
     finally:
-        stop_processes(procs.values())
+        children.stop()
         node.destroy_node()
         rclpy.shutdown()
-        for log in logs:
-            log.close()
+    return figures
+
+
+def main(argv=None):
+    """Run both phases, print the figures, return 1 if a goal is missed."""
+    parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
+    parser.add_argument('--seconds', type=float, default=60.0, help='per phase (default 60)')
+    parser.add_argument('--rate', type=float, default=100.0, help='Joy rate in phase 1 [Hz]')
+    parser.add_argument('--rt', action='store_true',
+                        help='run the nodes under chrt --fifo 10 (needs the privilege)')
+    parser.add_argument('--json', type=Path, help='also write the figures here')
+    args = parser.parse_args(argv)
+    ns = f'/bench{os.getpid()}'
+    tmp = Path(tempfile.mkdtemp(prefix='bench-teleop-'))
+    params = ['--params-file', str(CONFIG / 'tetrabot.yaml'),
+              '--params-file', str(CONFIG / 'teleop.yaml')]
+    load = os.getloadavg()
+    with domain_for_run() as domain, Children() as children:
+        os.environ.update(loopback_env(domain))
+        figures = measure(args, ns, params, tmp, children)
     lat, jit = figures['latency_ms'], figures['timer_jitter_ms']
     print(f'load average before/after: {load[0]:.2f} / {os.getloadavg()[0]:.2f} on '
           f'{os.cpu_count()} cores; nodes {"SCHED_FIFO 10" if args.rt else "normal priority"}')
@@ -234,4 +235,4 @@ def main(argv=None):
 
 
 if __name__ == '__main__':
-    sys.exit(main())
+    sys.exit(run_main(main))

@@ -3,7 +3,6 @@
 import os
 from pathlib import Path
 import signal
-import subprocess
 import time
 
 import pytest
@@ -46,18 +45,15 @@ def ros_env(monkeypatch):
 
 
 class NodeProcess:
-    """A node started with its console script; its output goes to a log file."""
+    """A node started with its console script, one of ``children``; its output goes to a log."""
 
-    def __init__(self, argv, env, log_path):
+    def __init__(self, argv, env, log_path, children):
         self.argv = argv
         self.log_path = log_path
-        self._log = open(log_path, 'wb')
-        self.proc = subprocess.Popen(argv, env=env, stdout=self._log, stderr=subprocess.STDOUT,
-                                     start_new_session=True)
+        self.proc = children.start(Path(argv[0]).name, argv, log=log_path, env=env)
 
     def output(self):
         """Everything the process printed so far."""
-        self._log.flush()
         return Path(self.log_path).read_text(errors='replace')
 
     def signal(self, sig=signal.SIGINT):
@@ -72,26 +68,26 @@ class NodeProcess:
     def stop(self):
         """Stop the process: SIGINT, then SIGKILL if it lingers."""
         processes.stop_processes([self.proc], timeout=5)
-        self._log.close()
 
 
 @pytest.fixture
 def start_node(ros_env, tmp_path):
-    """Start ``name`` with ROS arguments; every process is stopped at teardown."""
-    started = []
+    """
+    Start ``name`` with ROS arguments; every process is stopped at teardown.
 
-    def _start(name, *ros_args, args=(), env=None):
-        argv = [executable(name), *args]
-        if ros_args:
-            argv += ['--ros-args', *ros_args]
-        log = tmp_path / f'{name}-{len(started)}.log'
-        proc = NodeProcess(argv, env or ros_env, log)
-        started.append(proc)
-        return proc
+    The nodes die with pytest (parent-death signal); SIGINT, SIGTERM or SIGHUP of
+    pytest interrupts the session, and teardown stops them as it always does.
+    """
+    with processes.Children(timeout=5) as children:
 
-    yield _start
-    for proc in started:
-        proc.stop()
+        def _start(name, *ros_args, args=(), env=None):
+            argv = [executable(name), *args]
+            if ros_args:
+                argv += ['--ros-args', *ros_args]
+            log = tmp_path / f'{name}-{len(children.procs)}.log'
+            return NodeProcess(argv, env or ros_env, log, children)
+
+        yield _start
 
 
 @pytest.fixture
@@ -117,4 +113,14 @@ def spin_until(executor, condition, timeout=10.0):
         if condition():
             return True
         executor.spin_once(timeout_sec=0.02)
+    return bool(condition())
+
+
+def wait_for(condition, timeout=20.0):
+    """Return whether ``condition()`` came true before ``timeout`` s passed (no ROS)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.02)
     return bool(condition())

@@ -17,10 +17,21 @@ def reserved_domain():
     try:
         from domain_coordinator import domain_id
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise RuntimeError('domain_coordinator is missing: pip install ros-jazzy-domain-coordinator'
-                           ' (or apt install ros-jazzy-domain-coordinator)') from err
+        raise RuntimeError('domain_coordinator is missing: apt install '
+                           'ros-jazzy-domain-coordinator (lab PC) or pip install '
+                           'ros-jazzy-domain-coordinator (virtualenv)') from err
     with domain_id() as domain:
         yield domain
+
+
+@contextlib.contextmanager
+def domain_for_run():
+    """Yield the user's ROS_DOMAIN_ID if one is set, else one reserved for the block."""
+    if os.environ.get('ROS_DOMAIN_ID'):
+        yield int(os.environ['ROS_DOMAIN_ID'])
+    else:
+        with reserved_domain() as domain:
+            yield domain
 
 
 def loopback_env(domain, base=None):

@@ -1,26 +1,204 @@
-"""Our console scripts as child processes: find them, stop them (no rclpy)."""
+"""
+Our child processes: started, stopped, and never left behind (no rclpy).
 
+:func:`start` is the one way to start a child: in a session of its own (a
+terminal's Ctrl-C or hang-up reaches only us, and we stop the child in order),
+its output in a log, and on Linux with a parent-death signal
+(``prctl(PR_SET_PDEATHSIG)``): it gets ``PARENT_DEATH_SIGNAL`` when the thread
+that started it ends, so when we die, even by SIGKILL. Start children from the
+main thread. :func:`stop_processes` SIGINTs children (nodes write their safe
+state, ``tetrabot record`` closes its bag) and SIGKILLs those left after a
+deadline. :class:`Children` ties both to a ``with`` block and turns SIGINT,
+SIGTERM and SIGHUP into an orderly stop.
+"""
+
+import contextlib
+import ctypes
+import functools
+import os
 from pathlib import Path
 import shutil
 import signal
 import subprocess
 import sys
+import threading
+import time
+
+#: What a child gets when its parent dies: our nodes and ``tetrabot record`` leave
+#: the hardware safe and close their bag on it, as on SIGINT.
+PARENT_DEATH_SIGNAL = signal.SIGTERM
+
+#: The signals :class:`Children` turns into :class:`Interrupted`.
+STOP_SIGNALS = tuple(getattr(signal, name) for name in ('SIGINT', 'SIGTERM', 'SIGHUP')
+                     if hasattr(signal, name))
+
+_PR_SET_PDEATHSIG = 1   # <linux/prctl.h>
+
+
+class Interrupted(KeyboardInterrupt):
+    """A stop signal arrived; ``exit_status`` is the shell's 128 + signal number."""
+
+    def __init__(self, signum):
+        self.signum = signum
+        self.name = signal.Signals(signum).name
+        self.exit_status = 128 + int(signum)
+        super().__init__(f'interrupted by {self.name}')
 
 
 def executable(name):
     """Return the path of our console script ``name``: next to this interpreter, else PATH."""
     here = Path(sys.executable).parent / name
-    return str(here) if here.exists() else (shutil.which(name) or name)
+    # A colcon install (lab PC): lib/tetrabot_ros of the prefixes install/setup.bash gives.
+    ament = [Path(p) / 'lib' / 'tetrabot_ros' / name
+             for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    found = [str(p) for p in [here, *ament] if p.is_file()]
+    return found[0] if found else (shutil.which(name) or name)
+
+
+@functools.lru_cache(maxsize=None)
+def _prctl():
+    """Return libc's prctl (Linux), or None."""
+    if not sys.platform.startswith('linux'):
+        return None
+    prctl = ctypes.CDLL(None, use_errno=True).prctl
+    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
+                      ctypes.c_ulong]
+    prctl.restype = ctypes.c_int
+    return prctl
+
+
+def _parent_death_hook():
+    """
+    Return the preexec_fn that sets the parent-death signal in the child, or None.
+
+    Resolved here, in the parent, so that the child between fork and exec only makes
+    the call. Should we die before the call, the child exits at once.
+    """
+    prctl = _prctl()
+    if prctl is None:
+        return None
+    parent, sig = os.getpid(), int(PARENT_DEATH_SIGNAL)
+
+    def hook():
+        prctl(_PR_SET_PDEATHSIG, sig, 0, 0, 0)
+        if os.getppid() != parent:
+            os._exit(128 + sig)
+    return hook
+
+
+def start(argv, log=None, env=None):
+    """
+    Start ``argv`` as a child and return its Popen.
+
+    Its stdout and stderr go to the file ``log`` (a path, truncated) or, without one,
+    to /dev/null; ``env`` as for Popen. See the module's docstring for the session
+    and the parent-death signal.
+    """
+    out = open(log, 'wb') if log is not None else subprocess.DEVNULL
+    try:
+        return subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL, stdout=out,
+                                stderr=subprocess.STDOUT, start_new_session=True,
+                                preexec_fn=_parent_death_hook())
+    finally:
+        if log is not None:
+            out.close()   # the child has its own descriptor
 
 
 def stop_processes(procs, timeout=10.0):
-    """SIGINT the running ``procs`` (nodes go to a safe state); kill any left after ``timeout``."""
+    """SIGINT the running ``procs`` (nodes go to a safe state); kill those left at ``timeout``."""
+    procs = list(procs)
     for proc in procs:
         if proc.poll() is None:
             proc.send_signal(signal.SIGINT)
+    deadline = time.monotonic() + timeout
     for proc in procs:
         try:
-            proc.wait(timeout=timeout)
+            proc.wait(timeout=max(deadline - time.monotonic(), 0.0))
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+
+class Children:
+    """
+    The children started in a ``with`` block; all of them are stopped when it ends.
+
+    Inside the block the first SIGINT, SIGTERM or SIGHUP raises :class:`Interrupted`
+    in the main thread (``signum`` tells which). While children start or stop, a
+    signal is held and raised afterwards: when the block ends, or at the next
+    :meth:`start`. Later signals are ignored: the stop is already under way, and it
+    has its deadline. The previous handlers come back when the block ends.
+    """
+
+    def __init__(self, timeout=10.0):
+        self.timeout = timeout
+        self.procs = []             #: (name, Popen) in the order started
+        self.signum = None          #: the stop signal received, if any
+        self._holding = False
+        self._raised = False
+        self._previous = {}
+
+    def __enter__(self):
+        """Own the stop signals (from the main thread only: Python's rule for handlers)."""
+        if threading.current_thread() is threading.main_thread():
+            self._previous = {sig: signal.signal(sig, self._on_signal) for sig in STOP_SIGNALS}
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        """Stop every child still running, restore the handlers, raise a held signal."""
+        try:
+            self.stop()
+        finally:
+            for sig, handler in self._previous.items():
+                signal.signal(sig, handler)
+            self._previous = {}
+        if exc_type is None:
+            self._raise_held()
+        return False
+
+    def _on_signal(self, signum, frame):
+        if self.signum is None:
+            self.signum = signum
+            if not self._holding:
+                self._raise_held()
+
+    def _raise_held(self):
+        if self.signum is not None and not self._raised:
+            self._raised = True
+            raise Interrupted(self.signum)
+
+    @contextlib.contextmanager
+    def _hold(self):
+        outer, self._holding = self._holding, True
+        try:
+            yield
+        finally:
+            self._holding = outer
+
+    def start(self, name, argv, log=None, env=None):
+        """Start ``argv`` (see :func:`start`) as the child ``name``; return its Popen."""
+        self._raise_held()
+        with self._hold():
+            proc = start(argv, log, env)
+            self.procs.append((name, proc))
+        self._raise_held()
+        return proc
+
+    def stop(self, *names, timeout=None):
+        """Stop the children ``names`` (default: all) together; see :func:`stop_processes`."""
+        with self._hold():
+            stop_processes([p for n, p in self.procs if not names or n in names],
+                           self.timeout if timeout is None else timeout)
+
+    def running(self):
+        """Return the names of the children still running."""
+        return [name for name, proc in self.procs if proc.poll() is None]
+
+
+def run_main(main, *args):
+    """Return the exit status of ``main(*args)``; 128 + the signal's number if it was stopped."""
+    try:
+        return main(*args)
+    except Interrupted as sig:
+        print(f'{sig}; its children are stopped', file=sys.stderr)
+        return sig.exit_status
