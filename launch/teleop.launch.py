@@ -51,10 +51,10 @@ def _tetrabot_nodes(context):
         params = graph.params_files(
             executable, config_dir, LaunchConfiguration('teleop_config').perform(context),
             daq_joystick=switches['daq_joystick'])
-        extra = {}
         if executable == 'pressure_driver':
             params.append({'backend': LaunchConfiguration('backend').perform(context)})
-            extra = {'respawn': True, 'respawn_delay': 2.0}   # it exits 1 on backend loss
+        extra = ({'respawn': True, 'respawn_delay': graph.RESPAWN[executable]}
+                 if executable in graph.RESPAWN else {})
         nodes.append(Node(package=PACKAGE, executable=executable, name=executable,
                           parameters=params, output='screen', emulate_tty=True, **extra))
     return nodes

@@ -22,6 +22,11 @@ NODES = (
 #: Default of each switch.
 SWITCHES = {'daq_joystick': False, 'driver': True, 'markers': True, 'depth': False}
 
+#: Nodes restarted when they exit, with the delay in s: pressure_driver exits 1 on a
+#: backend loss, and a fresh driver writes the safe pressure at start-up (its only
+#: protection against a SIGKILL, after which the outputs hold their last value).
+RESPAWN = {'pressure_driver': 2.0}
+
 #: Mapper settings for the DAQ console's joystick (one push switch: remap), layered
 #: after teleop.yaml when daq_joystick is on.
 DAQ_MAPPER_CONFIG = 'daq_console.yaml'
@@ -45,3 +50,13 @@ def params_files(executable, config_dir, teleop_config='teleop.yaml', daq_joysti
     if executable == 'joystick_mapper' and daq_joystick:
         files.append(DAQ_MAPPER_CONFIG)
     return [str(Path(config_dir, name)) for name in files]
+
+
+def ros_args(params, namespace=''):
+    """Return the ``--ros-args`` of a node in ``namespace`` loading the ``params`` files."""
+    args = ['--ros-args']
+    if namespace:
+        args += ['-r', f'__ns:=/{namespace.strip("/")}']
+    for path in params:
+        args += ['--params-file', str(path)]
+    return args
