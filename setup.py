@@ -84,6 +84,8 @@ setup(
             'zstandard',
             'lz4',
             'rosbags',
+            # test/test_lab_pc_install.py resolves package.xml's keys as a lab PC would.
+            'rosdep',
         ],
     },
     zip_safe=True,

@@ -6,6 +6,7 @@ into BackendUnavailable with a message that says which and what to do.
 """
 
 from .base import BackendError, BackendUnavailable
+from ..install_hint import install_line
 
 _NO_DRIVER = ('NI-DAQmx driver not found: install NI-DAQmx (`python -m nidaqmx installdriver`) '
               'on the machine with the card, or use the mock (pressure_driver backend:=mock, '
@@ -21,8 +22,9 @@ def import_nidaqmx():
         import nidaqmx.utils  # noqa: F401
     except ImportError:
         raise BackendUnavailable(
-            'the nidaqmx Python package is not installed: pip install "tetrabot_ros[daq]"'
-        ) from None
+            'the nidaqmx Python package is not installed: install it with '
+            f'{install_line("daq", "python3-nidaqmx-pip")}, or use the mock '
+            '(pressure_driver backend:=mock, daq_joystick source:=mock)') from None
     return nidaqmx
 
 
