@@ -14,21 +14,21 @@ package_name = 'tetrabot_ros'
 
 # One line per executable: `ros2 run tetrabot_ros <name>`.
 console_scripts = [
-    'tetrabot = tetrabot_ros.cli:main',
-    'pressure_driver = tetrabot_ros.nodes.pressure_driver:main',
-    'daq_joystick = tetrabot_ros.nodes.daq_joystick:main',
-    'stereo_camera = tetrabot_ros.nodes.stereo_camera:main',
-    'stereo_depth = tetrabot_ros.nodes.stereo_depth:main',
-    'joystick_mapper = tetrabot_ros.nodes.joystick_mapper:main',
-    'gait_generator = tetrabot_ros.nodes.gait_generator:main',
-    'robot_markers = tetrabot_ros.nodes.robot_markers:main',
+    'tetrabot = tetrabot_ros.tools.cli:main',
+    'pressure_driver = tetrabot_ros.ros.pressure_driver:main',
+    'daq_joystick = tetrabot_ros.ros.daq_joystick:main',
+    'stereo_camera = tetrabot_ros.ros.stereo_camera:main',
+    'stereo_depth = tetrabot_ros.ros.stereo_depth:main',
+    'joystick_mapper = tetrabot_ros.ros.joystick_mapper:main',
+    'gait_generator = tetrabot_ros.ros.gait_generator:main',
+    'robot_markers = tetrabot_ros.ros.robot_markers:main',
 ]
 
 # The PyPI builds of ROS 2 Jazzy, for machines without ROS from apt.
 ros_wheels = [
     'ros-jazzy-rclpy[fastrtps]',
     'ros-jazzy-common-interfaces',
-    # One ROS_DOMAIN_ID per run (tests, demo, benchmarks): tetrabot_ros.domains.
+    # One ROS_DOMAIN_ID per run (tests, demo, benchmarks): tetrabot_ros.tools.domains.
     'ros-jazzy-domain-coordinator',
 ]
 

@@ -23,10 +23,10 @@ import rclpy
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from std_msgs.msg import Float64MultiArray
-from tetrabot_ros.domains import domain_for_run, loopback_env
 from tetrabot_ros.hardware.mock import read_record
-from tetrabot_ros.nodes.messages import pressure_msg
-from tetrabot_ros.processes import Children, executable, run_main
+from tetrabot_ros.ros.messages import pressure_msg
+from tetrabot_ros.tools.domains import domain_for_run, loopback_env
+from tetrabot_ros.tools.processes import Children, executable, run_main
 
 SAFE = 0.5e5
 STEP = 0.25

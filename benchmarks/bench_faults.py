@@ -1,7 +1,7 @@
 """
 Fault injection: time to the safe state per fault, median and maximum over repeats.
 
-Runs the cases of tetrabot_ros.faults (the same ones test/test_faults.py runs once)
+Runs the cases of tetrabot_ros.tools.faults (the same ones test/tools/test_faults.py runs once)
 on one teleop graph on the mock backend, ``--repeats`` times each, and prints a
 Markdown table: fault, expected outcome, figure median / max (ms) and max /
 command_timeout (config/driver.yaml). Exits 1 if a case shows a problem.
@@ -15,7 +15,7 @@ import sys
 import tempfile
 import time
 
-from tetrabot_ros import domains, faults
+from tetrabot_ros.tools import domains, faults
 
 
 def main(argv=None):

@@ -16,9 +16,9 @@ os.environ.setdefault('OPENBLAS_NUM_THREADS', '1')
 import numpy as np  # noqa: E402
 from scipy.optimize import brentq  # noqa: E402
 
-from tetrabot_ros.gait import Gait, GaitCommand, Mode  # noqa: E402
-from tetrabot_ros.kinematics import g, limb_ik, PHI_STAR  # noqa: E402
-from tetrabot_ros.params import load_params  # noqa: E402
+from tetrabot_ros.model.gait import Gait, GaitCommand, Mode  # noqa: E402
+from tetrabot_ros.model.kinematics import g, limb_ik, PHI_STAR  # noqa: E402
+from tetrabot_ros.model.params import load_params  # noqa: E402
 
 
 def best_of(fn, repeat):

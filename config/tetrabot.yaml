@@ -1,5 +1,5 @@
 # Model parameters of the soft tetrahedral robot (design.md section 1).
-# One file for the library (tetrabot_ros.params.load_params) and every node
+# One file for the library (tetrabot_ros.model.params.load_params) and every node
 # (--ros-args --params-file config/tetrabot.yaml). SI units unless the name says.
 /**:
   ros__parameters:

@@ -5,7 +5,7 @@ ros2 launch tetrabot_ros teleop.launch.py [namespace:=robot1] [use_sim_time:=fal
     [joy:=true] [daq_joystick:=false] [driver:=true] [backend:=mock] [markers:=true]
     [depth:=false] [teleop_config:=teleop.yaml]
 
-The nodes and their parameter files come from tetrabot_ros.graph, the same table
+The nodes and their parameter files come from tetrabot_ros.tools.graph, the same table
 ``tetrabot demo`` uses: every node loads config/tetrabot.yaml (the model) and then
 its own file; with daq_joystick:=true the mapper also loads config/daq_console.yaml.
 """
@@ -18,7 +18,7 @@ from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node, PushRosNamespace, SetParameter
-from tetrabot_ros import graph
+from tetrabot_ros.tools import graph
 
 PACKAGE = 'tetrabot_ros'
 

@@ -6,7 +6,7 @@ import signal
 import time
 
 import pytest
-from tetrabot_ros import domains, processes
+from tetrabot_ros.tools import domains, processes
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'

@@ -63,7 +63,8 @@ def test_flake8(monkeypatch, capsys, tmp_path):
     checked = {(ROOT / line[2:]).resolve()
                for line in out.split('Checked files:')[-1].splitlines()
                if line.startswith('* ')}
-    for expected in (ROOT / 'setup.py', ROOT / 'tetrabot_ros' / 'cli.py', Path(__file__)):
+    cli = ROOT / 'tetrabot_ros' / 'tools' / 'cli.py'
+    for expected in (ROOT / 'setup.py', cli, Path(__file__)):
         assert expected in checked, f'flake8 did not check {expected}'
     if rc != 0:
         pytest.fail(f'Found {len(errors)} code style errors / warnings:\n' + '\n'.join(errors),

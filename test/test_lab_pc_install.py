@@ -353,7 +353,8 @@ def test_node_executables_are_found_in_a_colcon_install(tmp_path):
     if not python.is_file() or python.parent == Path(sys.executable).parent:
         pytest.skip('no interpreter here without our console scripts beside it')
     code = ('import sys; sys.path.insert(0, sys.argv[1]); '
-            'from tetrabot_ros.processes import executable; print(executable("pressure_driver"))')
+            'from tetrabot_ros.tools.processes import executable; '
+            'print(executable("pressure_driver"))')
     env = dict(os.environ, AMENT_PREFIX_PATH=f'{tmp_path}/other{os.pathsep}{prefix}',
                PATH='/usr/bin:/bin')
     proc = subprocess.run([str(python), '-c', code, str(ROOT)], env=env, capture_output=True,

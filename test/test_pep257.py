@@ -25,7 +25,8 @@ def test_pep257(monkeypatch, capsys, caplog):
     captured = capsys.readouterr()
     checked = {(ROOT / line.split(' ', 1)[1]).resolve()
                for line in captured.out.splitlines() if line.startswith('checking ')}
-    for expected in (ROOT / 'setup.py', ROOT / 'tetrabot_ros' / 'cli.py', Path(__file__)):
+    cli = ROOT / 'tetrabot_ros' / 'tools' / 'cli.py'
+    for expected in (ROOT / 'setup.py', cli, Path(__file__)):
         assert expected in checked, f'pep257 did not check {expected}'
     problems = [line for line in captured.err.splitlines() if ': D' in line]
     if rc != 0:

@@ -21,8 +21,8 @@ import sys
 import tempfile
 
 import numpy as np
-from tetrabot_ros import offline
 from tetrabot_ros.bag import BagWriter, open_bag
+from tetrabot_ros.tools import offline
 
 HERE = Path(__file__).resolve().parent
 LIVE = ('gait/command', 'gait/state', 'pressure/command', 'limb_states', 'orientation',

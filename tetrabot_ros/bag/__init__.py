@@ -2,7 +2,7 @@
 MCAP bags as rosbag2 writes them: record, read (also broken files) and replay timing.
 
 Pure Python, no rclpy; needs the ``bag`` extra (mcap, zstandard, lz4). Names are
-loaded on first use, so importing ``tetrabot_ros.bag.cli`` stays light::
+loaded on first use, so importing ``tetrabot_ros.ros.bag_cli`` stays light::
 
     from tetrabot_ros.bag import BagWriter, open_bag
 

@@ -5,7 +5,7 @@ A source gives :class:`Sample` voltages at a time ``t`` (seconds since start):
 ``nidaqmx`` reads the card (PCI-6221 ``Dev1/ai0:1`` and a digital line), ``mock``
 plays a scripted ``pattern`` or a CSV ``file`` of ``t,vx,vy,switch`` rows.
 :class:`AxisCalibration` turns a voltage into a Joy axis in [-1, 1] and refuses a
-voltage that no working trimpot gives (:func:`~tetrabot_ros.joystick.axis_from_voltage`).
+voltage that no working trimpot gives (:func:`~tetrabot_ros.model.joystick.axis_from_voltage`).
 No rclpy.
 """
 
@@ -16,7 +16,7 @@ import math
 
 from .base import BackendUnavailable, Option
 from .ni import call, import_nidaqmx, open_task, physical_channels
-from ..joystick import axis_from_voltage, VOLTAGE_MARGIN_V
+from ..model.joystick import axis_from_voltage, VOLTAGE_MARGIN_V
 
 PATTERNS = ('centre', 'circle', 'sweep', 'forward', 'press')
 

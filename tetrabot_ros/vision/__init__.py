@@ -1,7 +1,7 @@
 """
 Stereo vision core: side-by-side frames, calibration files, rectification, disparity, depth.
 
-No rclpy here: the nodes in ``tetrabot_ros.nodes`` are thin adapters around these modules.
+No rclpy here: the nodes in ``tetrabot_ros.ros.lifecycle`` are thin adapters around these modules.
 
 - ``camera_info``: calibration files in the camera_calibration_parsers YAML format.
 - ``frames``: side-by-side split and image encodings.

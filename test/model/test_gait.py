@@ -1,0 +1,197 @@
+"""Gaits: directions of motion from the kinematics, continuity, CoG shift, remaps."""
+
+import math
+
+from hypothesis import given, settings, strategies as st
+import numpy as np
+import pytest
+
+from tetrabot_ros.model import kinematics as k
+from tetrabot_ros.model.gait import Gait, GaitCommand, Mode, steady_max_step_bar, targets
+from tetrabot_ros.model.joystick import command_from_params
+from tetrabot_ros.model.params import load_params
+from tetrabot_ros.model.pressure import pressure_from_lengths
+
+P = load_params()
+TICKS = int(P.gait_period_ticks)
+
+
+def tips_in_gait_frame(out, orientation):
+    """World (gait-frame) tip of each role, from the output's physical theta, phi."""
+    phys = k.robot_centrelines(out.theta, out.phi, P.limb_length, n=2)[:, -1]
+    world = phys @ orientation.rotation.T
+    return world[[limb - 1 for limb in orientation.limb_of_role]]
+
+
+def cycle(command, orientation=None, n=4 * TICKS):
+    orientation = orientation or k.orientations()[0]
+    gait = Gait(P, orientation)
+    ts = np.arange(n) * P.tick / 4
+    return ts, np.array([tips_in_gait_frame(gait.evaluate(command, t), orientation) for t in ts])
+
+
+def contact_velocity(tips, role):
+    """Tip velocity (robot frame, per unit time step) at the role's lowest point."""
+    path = tips[:, role]
+    i = int(np.argmin(path[:, 2]))
+    return (path[(i + 1) % len(path)] - path[i - 1]) / 2
+
+
+@pytest.mark.parametrize('mode, sign', [(Mode.FORWARD, -1), (Mode.BACKWARD, 1)])
+def test_crawl_strokes_push_the_robot(mode, sign):
+    """In ground contact both thruster tips sweep opposite to travel, mirrored in y."""
+    _, tips = cycle(GaitCommand(mode, 0.08, 0.08))
+    v_left, v_right = contact_velocity(tips, 2), contact_velocity(tips, 3)
+    assert np.sign(v_left[0]) == np.sign(v_right[0]) == sign
+    assert v_left[0] == pytest.approx(v_right[0]) and v_left[1] == pytest.approx(-v_right[1])
+    # both touch down together (a pinniped stroke), the front limb and body stay straight
+    assert np.argmin(tips[:, 2, 2]) == np.argmin(tips[:, 3, 2])
+    assert np.ptp(tips[:, :2], axis=0).max() < 1e-12
+
+
+@pytest.mark.parametrize('mode, turn', [(Mode.TURN_LEFT, 1), (Mode.TURN_RIGHT, -1)])
+def test_in_place_turn_yaws_the_robot(mode, turn):
+    """Limbs 2-4 sweep against the turn at contact: left turns counter-clockwise."""
+    _, tips = cycle(GaitCommand(mode, 0.06, 0.06))
+    for role in (1, 2, 3):
+        v = contact_velocity(tips, role)
+        radial = tips[0, role, :2] / np.linalg.norm(tips[0, role, :2])
+        ccw = np.array([-radial[1], radial[0]])
+        assert np.sign(v[:2] @ ccw) == -turn    # foot pushes back, the body turns
+    assert np.ptp(tips[:, 0], axis=0).max() < 1e-12
+
+
+def test_turning_while_moving_slows_one_side():
+    cmd = command_from_params(-0.05, 0.10, P)     # stick forward and left
+    assert cmd.mode is Mode.FORWARD and cmd.rho_left < cmd.rho_right
+    _, tips = cycle(cmd)
+    stroke = np.ptp(tips[:, 2:, 0], axis=0)       # fore-aft sweep of left and right tips
+    assert stroke[0] < stroke[1]
+
+
+def test_stop_is_neutral_and_pressures_follow_the_map():
+    gait = Gait(P)
+    out = gait.evaluate(GaitCommand(), 0.37)
+    assert np.allclose(out.pressures, P.pressure_offset_bar) and not out.phi.any()
+    out = gait.evaluate(GaitCommand(Mode.FORWARD, 0.12, 0.12), 0.37)
+    expected = pressure_from_lengths(out.lengths.ravel(), P.pressure_gain_bar_per_m,
+                                     P.pressure_offset_bar, P.pressure_min_bar, P.pressure_max_bar)
+    assert np.array_equal(out.pressures, expected)
+    assert out.saturated == np.count_nonzero(
+        P.pressure_gain_bar_per_m * out.lengths + P.pressure_offset_bar < P.pressure_min_bar)
+
+
+def test_cog_shift_above_threshold_leans_body_toward_travel():
+    slow = targets(GaitCommand(Mode.FORWARD, 0.05, 0.05), P)[0]
+    assert slow[0] == 0.0
+    for mode, sign in ((Mode.FORWARD, 1), (Mode.BACKWARD, -1)):
+        gait = Gait(P)
+        out = gait.evaluate(GaitCommand(mode, 0.11, 0.11), 0.2)
+        tip = k.robot_centrelines(out.theta, out.phi, P.limb_length, n=2)[0, -1]
+        assert np.sign(tip[0]) == sign and abs(tip[1]) < 1e-12
+        assert math.hypot(tip[0], tip[1]) == pytest.approx(P.cog_shift_rho)
+    off = load_params(cog_shift_threshold=0.115)
+    assert targets(GaitCommand(Mode.FORWARD, 0.11, 0.11), off)[0][0] == 0.0
+
+
+def test_default_step_bound_admits_the_fastest_steady_gait():
+    assert steady_max_step_bar(P) < P.max_step_bar
+    gait = Gait(P)
+    out = np.array([gait.evaluate(GaitCommand(Mode.FORWARD, P.rho_max, P.rho_max), t).pressures
+                    for t in np.arange(TICKS + 1) * P.tick])
+    assert np.abs(np.diff(out, axis=0)).max() <= steady_max_step_bar(P) + 1e-9
+
+
+sigma = st.floats(-0.12, 0.12)
+joystick_sequences = st.lists(st.tuples(sigma, sigma, st.integers(1, 150)), min_size=1,
+                              max_size=12)
+
+
+@given(joystick_sequences, st.lists(st.integers(0, 11), max_size=3))
+@settings(max_examples=60, deadline=None)
+def test_pressures_stay_continuous_through_any_joystick_sequence(sequence, remaps):
+    """No muscle steps more than max_step_bar per tick; the ramps alone ensure it."""
+    gait = Gait(P)
+    last = None
+    tick = 0
+    remap_at = {i * 97 + 13: k.orientations()[r] for i, r in enumerate(remaps)}
+    for sx, sy, hold in sequence:
+        command = command_from_params(sx, sy, P)
+        for _ in range(hold):
+            if tick in remap_at:
+                gait.set_orientation(remap_at[tick])
+            out = gait.step(tick * P.tick, command)
+            assert np.all(np.isfinite(out.pressures))
+            assert np.all((out.pressures >= P.pressure_min_bar) &
+                          (out.pressures <= P.pressure_max_bar))
+            if last is not None:
+                assert np.abs(out.pressures - last).max() <= P.max_step_bar + 1e-12
+            last = out.pressures
+            tick += 1
+    assert gait.limited_total == 0
+
+
+def test_limiter_holds_back_a_step_that_the_ramps_would_not_prevent():
+    fast = load_params(rho_rate=50.0, max_step_bar=0.05)
+    gait = Gait(fast)
+    last = gait.step(0.0, GaitCommand()).pressures
+    limited = []
+    for t in range(1, 6):
+        out = gait.step(t * fast.tick, GaitCommand(Mode.FORWARD, 0.12, 0.12))
+        assert np.abs(out.pressures - last).max() <= 0.05 + 1e-12
+        limited.append(out.limited)
+        last = out.pressures
+    assert max(limited) > 0 and gait.limited_total == sum(limited)
+
+
+def test_gait_switch_passes_through_neutral():
+    gait = Gait(P)
+    t = 0
+    for _ in range(200):
+        gait.step(t * P.tick, GaitCommand(Mode.FORWARD, 0.1, 0.1))
+        t += 1
+    seen_neutral = False
+    modes = []
+    for _ in range(300):
+        out = gait.step(t * P.tick, GaitCommand(Mode.BACKWARD, 0.1, 0.1))
+        modes.append(out.mode)
+        seen_neutral |= not out.rho[2:].any()
+        t += 1
+    assert seen_neutral and modes[0] is Mode.FORWARD and modes[-1] is Mode.BACKWARD
+    assert out.rho[2] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize('index', range(12))
+def test_remapped_gait_moves_the_robot_like_the_canonical_one(index):
+    o = k.orientations()[index]
+    for cmd in (GaitCommand(Mode.FORWARD, 0.1, 0.07), GaitCommand(Mode.TURN_RIGHT, 0.05, 0.05)):
+        _, canonical = cycle(cmd, n=TICKS)
+        _, remapped = cycle(cmd, o, n=TICKS)
+        assert np.allclose(remapped, canonical, atol=1e-12)
+
+
+def test_runtime_remap_ramps_to_neutral_then_runs_in_the_new_orientation():
+    gait = Gait(P)
+    cmd = GaitCommand(Mode.FORWARD, 0.1, 0.1)
+    for t in range(150):
+        gait.step(t * P.tick, cmd)
+    target = k.orientation_for(3, 4)
+    gait.set_orientation(target)
+    assert gait.remapping
+    neutral_at = None
+    for t in range(150, 400):
+        out = gait.step(t * P.tick, cmd)
+        if neutral_at is None and gait.orientation is target:
+            neutral_at = t
+            assert np.allclose(out.pressures, P.pressure_offset_bar)
+    assert neutral_at is not None and not gait.remapping
+    assert np.allclose(tips_in_gait_frame(out, target),
+                       tips_in_gait_frame(Gait(P).evaluate(cmd, 399 * P.tick),
+                                          k.orientations()[0]), atol=1e-12)
+
+
+def test_gait_command_refuses_bad_radii():
+    with pytest.raises(ValueError):
+        GaitCommand(Mode.FORWARD, float('nan'), 0.0)
+    with pytest.raises(ValueError):
+        GaitCommand(Mode.FORWARD, -0.1, 0.0)

@@ -1,0 +1,281 @@
+"""
+Regression bags (test/data/make_regression_bags.py): offline exactly, live within tolerances.
+
+* offline: ``run_offline(demo_joy)`` equals ``demo_expected`` (bit for bit with the numpy
+  that made it, else within 1e-12 relative), which shows every gait and the remap;
+* the stored live run (``demo_live``, the demo graph over DDS) and a fresh live run of
+  the nodes fed by ``tetrabot replay`` are within the tolerances of compare_live;
+* perturbed parameters fail both comparisons;
+* rosbags and mcap-ros2-support decode every message of every bag in test/data.
+"""
+
+import dataclasses
+import json
+from pathlib import Path
+import subprocess
+import time
+
+from conftest import CONFIG, executable
+import numpy as np
+import pytest
+from tetrabot_ros.bag import open_bag, read_metadata_yaml
+from tetrabot_ros.model.pressure import PA_PER_BAR
+from tetrabot_ros.tools import offline
+
+DATA = Path(__file__).resolve().parents[1] / 'data'
+BAGS = ('demo_joy', 'demo_live', 'demo_expected')
+NAMESPACE = '/tetrabot_demo'
+#: (mode, orientation) segments of the bundled session (tetrabot_ros/data/demo_session.csv)
+#: as recorded: its 2 s of stop at the start, every gait, the remap and the stop at the end.
+SEGMENTS = [('stop', 0), ('forward', 0), ('turn_right', 0), ('backward', 0), ('stop', 0),
+            ('stop', 1), ('forward', 1), ('turn_left', 1), ('stop', 1)]
+
+
+@pytest.fixture(scope='module')
+def config():
+    return offline.OfflineConfig.graph(CONFIG)
+
+
+@pytest.fixture(scope='module')
+def joys():
+    return offline.read_joy(DATA / 'demo_joy')
+
+
+@pytest.fixture(scope='module')
+def expected():
+    return offline.read_outputs(DATA / 'demo_expected')
+
+
+@pytest.fixture(scope='module')
+def outputs(joys, config):
+    return offline.run_offline(joys, config)
+
+
+def perturbed(config, **model):
+    return dataclasses.replace(config, model=dataclasses.replace(config.model, **model))
+
+
+def exact_tolerance():
+    """Return 0 (bit-exact) with the numpy that made demo_expected, else 1e-12."""
+    info = read_metadata_yaml(DATA / 'demo_expected' / 'metadata.yaml')
+    made_with = (info.get('custom_data') or {}).get('numpy')
+    return 0.0 if made_with == np.__version__ else 1e-12
+
+
+def test_offline_equals_the_stored_expectation(outputs, expected):
+    assert offline.compare_outputs(outputs, expected, rtol=exact_tolerance()) == []
+    assert len(outputs.ticks_ns) > 2000 and len(outputs.commands) > 1000
+
+
+def test_offline_run_is_deterministic(joys, config, outputs):
+    assert offline.compare_outputs(offline.run_offline(joys, config), outputs) == []
+
+
+def test_expectation_shows_every_gait_and_the_remap(expected, config):
+    segs = offline.segments(expected)
+    assert [(s.mode.value, s.orientation) for s in segs] == SEGMENTS
+    # the session holds each moving gait for 3 s or more, stops for 1 s and more
+    assert all(s.duration > 2.0 for s in segs if s.mode.value != 'stop')
+    assert [s.duration > 0.9 for s in segs] == [True] * len(segs)   # the start is recorded
+    # remap: requested (push switch) while stopped, so it switches at the next tick
+    requested = expected.column('requested_orientation')
+    assert sorted(set(requested)) == [0.0, 1.0] and np.all(np.diff(requested) >= 0)
+    k = int(np.argmax(requested == 1.0))
+    assert expected.column('orientation')[k] == 1.0 == expected.column('orientation')[-1]
+    rho = expected.state[:, [offline.teleop.STATE_NAMES.index('rho_' + r)
+                             for r in ('body', 'front', 'left', 'right')]]
+    assert not rho[k - 1:k + 1].any() and not expected.column('remapping').any()
+    assert [json.loads(text)['index'] for _, text in expected.orientations] == [0, 1]
+    steps = np.abs(np.diff(expected.pressure_pa, axis=0)).max() / PA_PER_BAR
+    assert steps <= config.model.max_step_bar + 1e-12
+    assert not expected.estops and not expected.column('estop').any()
+    # steady parts of every gait, whose pressures are the model's steady state
+    plateaus = offline.plateaus(expected)
+    assert {c.mode.value for _, _, c in plateaus} == {
+        'stop', 'forward', 'backward', 'turn_left', 'turn_right'}
+    for a, b, command in plateaus:
+        orientation = int(expected.column('orientation')[a])
+        steady = offline.steady_pressures(config.model, command, orientation,
+                                          expected.ticks_ns[a:b])
+        assert np.allclose(steady, expected.pressure_pa[a:b], rtol=1e-12, atol=0)
+    # at the end the gait is stopped: every muscle at the pre-pressure
+    assert np.all(expected.pressure_pa[-1] == config.model.pressure_offset_bar * PA_PER_BAR)
+
+
+def test_stored_live_run_is_within_tolerance(expected, config):
+    live = offline.read_outputs(DATA / 'demo_live')
+    assert offline.check_pairing(live, config.model) == []
+    assert offline.compare_live(live, expected, config.model) == []
+
+
+def test_ticks_pair_by_publish_time_when_topics_start_and_stop_apart(tmp_path, expected,
+                                                                     config):
+    """A recording whose topics begin and end on different steps, and lost a message."""
+    from tetrabot_ros.bag import BagWriter
+
+    source = open_bag(DATA / 'demo_expected')
+    tick_topics = [f'{NAMESPACE}/{name}' for name in offline.TICK_TOPICS]
+    by_topic = {t: list(source.messages(topics=[t])) for t in tick_topics}
+    drop = {(tick_topics[0], 0), (tick_topics[1], len(expected.ticks_ns) - 1),
+            (tick_topics[2], 1000)}   # pressure's first, limbs' last, one state mid-way
+    with BagWriter(tmp_path / 'shifted') as bag:
+        for t in tick_topics:
+            info = source.topics[t]
+            bag.add_topic(t, info.msg_type, qos_profiles=info.qos_profiles,
+                          definition=info.definition)
+        for order, t in enumerate(tick_topics):
+            for i, m in enumerate(by_topic[t]):
+                if (t, i) not in drop:   # received late and out of order, published in order
+                    bag.write(t, m.data, m.log_time_ns + 5_000_000 * (2 - order),
+                              m.log_time_ns + 1000 * order)
+    shifted = offline.read_outputs(tmp_path / 'shifted', NAMESPACE)
+    keep = np.setdiff1d(np.arange(len(expected.ticks_ns)), [0, 1000, len(expected.ticks_ns) - 1])
+    assert np.array_equal(shifted.ticks_ns, expected.ticks_ns[keep])
+    assert np.array_equal(shifted.pressure_pa, expected.pressure_pa[keep])
+    assert np.array_equal(shifted.limbs, expected.limbs[keep])
+    assert offline.check_pairing(shifted, config.model) == []
+
+
+@pytest.mark.parametrize('change', [{'deadzone': 0.02}, {'rho_rate': 0.25},
+                                    {'rho_rate': 0.18}, {'cog_shift_rho': 0.03},
+                                    {'pressure_gain_bar_per_m': 81.0}])
+def test_a_perturbation_fails_both_comparisons(joys, config, expected, change):
+    changed = offline.run_offline(joys, perturbed(config, **change))
+    assert offline.compare_outputs(changed, expected, rtol=1e-12)
+    assert offline.compare_live(changed, expected, config.model)
+
+
+@pytest.mark.parametrize('change', [{'max_step_bar': 0.05}, {'rho_rate': 0.2001},
+                                    {'pressure_offset_bar': 0.5 + 1e-9}])
+def test_a_small_perturbation_fails_the_exact_comparison(joys, config, expected, change):
+    changed = offline.run_offline(joys, perturbed(config, **change))
+    assert offline.compare_outputs(changed, expected, rtol=1e-12)
+
+
+def test_mapper_perturbation_fails(joys, config, expected):
+    mapper = dict(config.mapper, remap_next_button=-1)      # the remap is lost
+    changed = offline.run_offline(joys, dataclasses.replace(config, mapper=mapper))
+    problems = offline.compare_live(changed, expected, config.model)
+    assert problems and 'gait modes differ' in problems[0]
+
+
+def test_cli_writes_the_expected_bag(tmp_path, expected):
+    from tetrabot_ros.tools.cli import main
+
+    assert main(['offline', str(DATA / 'demo_joy'), '-o', str(tmp_path / 'out')]) == 0
+    written = offline.read_outputs(tmp_path / 'out', NAMESPACE)
+    assert offline.compare_outputs(written, expected, rtol=exact_tolerance()) == []
+
+
+def test_data_files_are_small():
+    for name in BAGS:
+        size = sum(f.stat().st_size for f in (DATA / name).iterdir())
+        assert 0 < size < 1_000_000, name
+
+
+@pytest.mark.parametrize('name', BAGS)
+def test_independent_readers_decode_every_message(name):
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import get_typestore, Stores
+
+    ours = open_bag(DATA / name)
+    counts = {t: i.message_count for t, i in ours.topics.items()}
+    assert sum(counts.values()) > 0
+    store = get_typestore(Stores.ROS2_JAZZY)
+    seen = {}
+    with AnyReader([DATA / name], default_typestore=store) as reader:
+        for connection, _, raw in reader.messages():
+            msg = reader.deserialize(raw, connection.msgtype)
+            assert msg.__msgtype__ == connection.msgtype
+            seen[connection.topic] = seen.get(connection.topic, 0) + 1
+    assert seen == {t: n for t, n in counts.items() if n}
+    (mcap_file,) = (DATA / name).glob('*.mcap')
+    seen = {}
+    with open(mcap_file, 'rb') as stream:
+        for _, channel, _, msg in make_reader(
+                stream, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
+            assert msg is not None
+            seen[channel.topic] = seen.get(channel.topic, 0) + 1
+    assert seen == {t: n for t, n in counts.items() if n}
+
+
+def test_pressure_message_is_the_nodes_layout():
+    pytest.importorskip('rclpy')
+    from mcap_ros2._dynamic import serialize_dynamic
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+    from tetrabot_ros.bag import message_definition
+    from tetrabot_ros.ros.messages import pressure_msg
+
+    values = np.linspace(0.0, 3e5, 12)
+    msg_type = 'std_msgs/msg/Float64MultiArray'
+    encode = serialize_dynamic(msg_type, message_definition(msg_type)[1])[msg_type]
+    ours = deserialize_message(encode(offline.pressure_message(values)), Float64MultiArray)
+    assert ours == pressure_msg(values)
+    assert ours != pressure_msg(values[::-1])
+
+
+# --- live: the nodes over DDS, fed by tetrabot replay ----------------------------------------
+LIVE_NS = '/regression'
+RECORDED = ('gait/command', 'gait/state', 'pressure/command', 'limb_states', 'orientation',
+            'estop', '/diagnostics')
+
+
+def last_driver_status(bag):
+    msgs = offline.read_messages(bag, ['/diagnostics']).get('/diagnostics', [])
+    statuses = [s for _, m in msgs for s in m.status if s.name.startswith('pressure_driver')]
+    assert statuses, 'no pressure_driver diagnostics recorded'
+    return {kv.key: kv.value for kv in statuses[-1].values}
+
+
+def test_live_nodes_replayed_match_offline(start_node, ros_env, tmp_path, expected, config):
+    pytest.importorskip('rclpy')
+    from tetrabot_ros.tools import graph
+    from tetrabot_ros.tools.demo import write_overrides
+
+    record_path = tmp_path / 'regulators.csv'
+    overrides = tmp_path / 'overrides.yaml'
+    write_overrides(overrides, tmp_path / 'unused.csv', record_path, None)
+    bag = tmp_path / 'live'
+    recorder = start_node('tetrabot', args=['record', '-o', str(bag), *[
+        t if t.startswith('/') else f'{LIVE_NS}/{t}' for t in RECORDED]])
+    nodes = []
+    for exe in ('pressure_driver', 'gait_generator', 'joystick_mapper'):
+        ros_args = ['-r', f'__ns:={LIVE_NS}']
+        for f in graph.params_files(exe, CONFIG, daq_joystick=True) + [str(overrides)]:
+            ros_args += ['--params-file', f]
+        nodes.append(start_node(exe, *ros_args))
+    deadline = time.monotonic() + 30.0
+    for node, started in zip(nodes, ('safe', 'gait at', 'mapping')):
+        while started not in node.output():
+            assert time.monotonic() < deadline, node.output()
+            time.sleep(0.2)
+    time.sleep(2.0)          # discovery: the recorder subscribes to the new topics
+    replay = subprocess.run(
+        [executable('tetrabot'), 'replay', str(DATA / 'demo_joy'), '--progress-bar', '0',
+         '--delay', '2',
+         '--disable-keyboard-controls', '--remap', f'{NAMESPACE}/joy:={LIVE_NS}/joy'],
+        env=ros_env, capture_output=True, text=True, timeout=90)
+    assert replay.returncode == 0, replay.stderr
+    time.sleep(1.5)          # joy goes stale: the gait ramps to stop
+    for node in nodes:
+        node.stop()
+    recorder.stop()
+    live = offline.read_outputs(bag, LIVE_NS)
+    assert offline.check_pairing(live, config.model) == []
+    assert offline.compare_live(live, expected, config.model) == []
+    # the same check fails on a perturbed expectation
+    changed = offline.run_offline(offline.read_joy(DATA / 'demo_joy'),
+                                  perturbed(config, rho_rate=0.25))
+    assert offline.compare_live(live, changed, config.model)
+    # safety: nothing refused, stopped at the pre-pressure, the safe state written last
+    status = last_driver_status(bag)
+    assert status['commands refused'] == '0' and int(status['commands accepted']) > 2000
+    assert np.all(live.pressure_pa[-1] == config.model.pressure_offset_bar * PA_PER_BAR)
+    rows = [line for line in record_path.read_text().splitlines() if not line.startswith('#')]
+    last = [float(v) for v in rows[-1].split(',')[1:]]
+    driver = offline.node_parameters(graph.params_files('pressure_driver', CONFIG),
+                                     'pressure_driver')
+    assert last == [driver['safe_pressure_bar'] * PA_PER_BAR] * 12

@@ -1,0 +1,255 @@
+"""
+Pressure command safety: validation, slew limiting, staleness and e-stop.
+
+Pure (no rclpy); every method takes ``now`` (monotonic seconds) so tests drive
+time. The :class:`Supervisor` turns commands into the setpoints to write:
+
+* a command with the wrong length, a NaN or inf, or a value outside
+  [min_pa, max_pa] is refused whole: counted, its reason kept, nothing changes;
+* every output moves toward its goal by at most ``slew_pa_per_s * dt``;
+* with no accepted command for ``command_timeout_s`` the goal becomes the safe
+  pressure, reached through the slew limiter: the link is alive, so the muscles
+  are brought back smoothly instead of dropping the robot;
+* an e-stop, a backend loss and shutdown jump to the safe pressure at once,
+  bypassing the slew limiter (the write may be the last one the regulators get,
+  and a vent must be immediate); an e-stop latches until :meth:`Supervisor.reset`,
+  after which only a command received after the reset moves the outputs.
+
+:class:`TrackingMonitor` flags regulators that do not follow their setpoints and
+:class:`DropCounter` counts commands that were sent but never arrived.
+"""
+
+from dataclasses import dataclass
+import enum
+import math
+
+import numpy as np
+
+from ..hardware.channels import channel_name, CHANNELS
+from ..model.pressure import bar_text
+
+
+class State(enum.Enum):
+    """What the supervisor is doing with the outputs."""
+
+    WAITING = 'waiting'  # no command since start or reset: holding the safe pressure
+    ACTIVE = 'active'    # following fresh commands
+    STALE = 'stale'      # commands timed out: going to the safe pressure
+    ESTOP = 'estop'      # e-stop latched: safe pressure until reset
+    FAULT = 'fault'      # backend lost: safe pressure for good
+
+
+class Refused(ValueError):
+    """A command that is not applied; ``kind`` names the rule, the message says why."""
+
+    def __init__(self, kind, message):
+        super().__init__(message)
+        self.kind = kind
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Pressure limits and timing, in Pa and s."""
+
+    min_pa: float = 0.0
+    max_pa: float = 3e5
+    slew_pa_per_s: float = 10e5
+    command_timeout_s: float = 0.5
+    safe_pa: float = 0.5e5
+
+    def __post_init__(self):
+        """Raise ValueError unless the limits are consistent."""
+        values = (self.min_pa, self.max_pa, self.slew_pa_per_s, self.command_timeout_s,
+                  self.safe_pa)
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError('pressure limits must be finite')
+        if not 0 <= self.min_pa < self.max_pa:
+            raise ValueError('need 0 <= min pressure < max pressure')
+        if not self.min_pa <= self.safe_pa <= self.max_pa:
+            raise ValueError('the safe pressure must lie within [min, max]')
+        if self.slew_pa_per_s <= 0 or self.command_timeout_s <= 0:
+            raise ValueError('slew rate and command timeout must be > 0')
+
+
+def validate(values, limits, channels=CHANNELS):
+    """Return ``values`` as a float array, or raise Refused saying what is wrong."""
+    try:
+        arr = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise Refused('type', 'values are not numbers') from None
+    if arr.shape != (channels,):
+        raise Refused('length', f'wrong length: {arr.size} values, expected {channels}')
+    bad = np.flatnonzero(~np.isfinite(arr))
+    if bad.size:
+        raise Refused('finite', f'non-finite value at {channel_name(bad[0])} ({arr[bad[0]]})')
+    out = np.flatnonzero((arr < limits.min_pa) | (arr > limits.max_pa))
+    if out.size:
+        i = out[0]
+        raise Refused('range', f'{channel_name(i)} = {bar_text(arr[i])} bar outside '
+                      f'[{bar_text(limits.min_pa)}, {bar_text(limits.max_pa)}] bar')
+    return arr
+
+
+class SlewLimiter:
+    """Per-channel rate limit: each output moves by at most ``rate * dt`` per step."""
+
+    def __init__(self, rate_per_s, initial):
+        self.rate = rate_per_s
+        self.value = np.array(initial, dtype=float)
+
+    def step(self, goal, dt):
+        """Move toward ``goal``; return (new value, mask of channels that were limited)."""
+        reach = self.rate * max(dt, 0.0)
+        new = np.clip(goal, self.value - reach, self.value + reach)
+        limited = new != goal
+        self.value = new
+        return new.copy(), limited
+
+    def jump(self, value):
+        """Set the value at once (safe state)."""
+        self.value = np.array(value, dtype=float)
+
+
+class Supervisor:
+    """The safety state machine between pressure commands and the backend."""
+
+    def __init__(self, limits, now, channels=CHANNELS):
+        self.limits = limits
+        self.channels = channels
+        self.safe = np.full(channels, limits.safe_pa)
+        self.state = State.WAITING
+        self.target = None
+        self.last_command = None   # receive time of the last accepted command
+        self.accepted = 0
+        self.refused = 0
+        self.last_refusal = None   # the last Refused error
+        self.ignored = 0           # valid commands that arrived while latched
+        self.saturations = np.zeros(channels, dtype=int)
+        self._slew = SlewLimiter(limits.slew_pa_per_s, self.safe)
+        self._last_output = now
+
+    @property
+    def output(self):
+        """Return the setpoints last produced."""
+        return self._slew.value.copy()
+
+    @property
+    def latched(self):
+        """Return whether the outputs are held at the safe pressure until reset (or for good)."""
+        return self.state in (State.ESTOP, State.FAULT)
+
+    def command(self, values, now):
+        """
+        Take a command received at ``now``; return whether it was accepted.
+
+        A refused command raises nothing: it is counted and ``last_refusal`` says why.
+        """
+        try:
+            arr = validate(values, self.limits, self.channels)
+        except Refused as err:
+            self.refuse(err)
+            return False
+        if self.latched:
+            self.ignored += 1
+            return False
+        self.target = arr
+        self.last_command = now
+        self.accepted += 1
+        self.state = State.ACTIVE
+        return True
+
+    def refuse(self, err):
+        """Count a refused command (a Refused error) and keep its reason."""
+        self.refused += 1
+        self.last_refusal = err
+
+    def command_age(self, now):
+        """Return seconds since the last accepted command (inf if none)."""
+        return math.inf if self.last_command is None else now - self.last_command
+
+    def step(self, now):
+        """Return the setpoints to write at ``now``."""
+        if self.state is State.ACTIVE and self.command_age(now) > self.limits.command_timeout_s:
+            self.state = State.STALE
+        if not self.latched:
+            goal = self.target if self.state is State.ACTIVE else self.safe
+            _, limited = self._slew.step(goal, now - self._last_output)
+            self.saturations += limited
+        self._last_output = now
+        return self.output
+
+    def estop(self):
+        """Latch the safe pressure until :meth:`reset`; return the setpoints to write."""
+        if self.state is not State.FAULT:
+            self.state = State.ESTOP
+        return self.go_safe()
+
+    def reset(self):
+        """Clear an e-stop; the outputs stay safe until a fresh command. Return success."""
+        if self.state is not State.ESTOP:
+            return self.state is not State.FAULT
+        self.state = State.WAITING
+        self.target = None
+        self.last_command = None
+        return True
+
+    def fault(self):
+        """Latch the safe pressure for good (backend lost); return the setpoints."""
+        self.state = State.FAULT
+        return self.go_safe()
+
+    def go_safe(self):
+        """Jump to the safe pressure at once and return it."""
+        self._slew.jump(self.safe)
+        return self.output
+
+
+class TrackingMonitor:
+    """
+    Flag channels whose measurement stays off the setpoint for too long (a stuck regulator).
+
+    A measurement that is not finite counts as off: it cannot show the regulator following.
+    """
+
+    def __init__(self, tolerance_pa, timeout_s, channels=CHANNELS):
+        if not (0 <= tolerance_pa < math.inf and 0 <= timeout_s < math.inf):
+            raise ValueError('tracking tolerance and timeout must be finite and >= 0')
+        self.tolerance_pa = tolerance_pa
+        self.timeout_s = timeout_s
+        self._since = np.full(channels, np.nan)
+
+    def update(self, setpoint, measured, now):
+        """Return the mask of channels off by more than the tolerance for over the timeout."""
+        off = ~(np.abs(np.asarray(measured) - np.asarray(setpoint)) <= self.tolerance_pa)
+        self._since = np.where(off, np.where(np.isnan(self._since), now, self._since), np.nan)
+        return off & (now - self._since > self.timeout_s)
+
+
+class DropCounter:
+    """
+    Count the messages a publisher sent that never arrived, from its sequence numbers.
+
+    Give :meth:`update` the publication sequence number of each message received
+    (a DDS writer numbers its samples 1, 2, 3, ...): a jump from n to m > n + 1 is
+    m - n - 1 messages lost on the way, e.g. pushed out of a full reliable
+    keep-last queue. A number not above the last one starts a new count (another
+    or a restarted publisher). The numbers of several publishers interleave, so a
+    jump seen while ``publishers()`` (asked only then) is above 1 is not counted
+    but tallied in ``uncounted``. None (a middleware that does not number) is ignored.
+    """
+
+    def __init__(self):
+        self.dropped = 0
+        self.uncounted = 0
+        self._last = None
+
+    def update(self, seq, publishers=lambda: 1):
+        """Take the sequence number of the message just received."""
+        if seq is None:
+            return
+        if self._last is not None and seq > self._last + 1:
+            if publishers() > 1:
+                self.uncounted += 1
+            else:
+                self.dropped += seq - self._last - 1
+        self._last = seq

@@ -1,0 +1,251 @@
+"""
+Gaits: one circular trajectory form for every gait, smooth transitions, CoG shift.
+
+Each role j's tip follows, in its limb base frame (design.md 2.5, eq 12)::
+
+    x_j = -s_j rho_j cos(spin_j 2 pi t / tau + beta_j)
+    y_j =      rho_j sin(spin_j 2 pi t / tau + beta_j)
+
+with ``s`` the direction of rotation, ``beta`` the phase offset and ``spin`` 1 for
+a moving limb, 0 for the body limb's static CoG lean. The tip target goes through
+the IK (eq 8), muscle lengths (eq 1) and the pressure map to 12 pressures.
+
+Transitions: each role's radius rho slews at ``rho_rate``; a role whose pattern
+(s, beta, spin) must change first brings rho to 0 (a straight limb, every muscle at
+the pre-pressure), switches there and grows again; a remap to another orientation
+does the same for all roles. So commanded pressures stay continuous; a final limit
+of ``max_step_bar`` per tick per muscle guarantees it and counts any intervention.
+"""
+
+from dataclasses import dataclass
+import enum
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from .kinematics import lengths_from_config, orientations, phi_from_radius, wrap_angle
+from .pressure import PressureMap
+
+
+class Mode(enum.Enum):
+    """Gait modes."""
+
+    STOP = 'stop'
+    FORWARD = 'forward'
+    BACKWARD = 'backward'
+    TURN_LEFT = 'turn_left'
+    TURN_RIGHT = 'turn_right'
+
+
+@dataclass(frozen=True)
+class GaitCommand:
+    """
+    What the joystick asks for: a mode and the left/right crawl radii rho3, rho4 [m].
+
+    In-place turns use the mean of the two radii on the front, left and right limbs.
+    """
+
+    mode: Mode = Mode.STOP
+    rho_left: float = 0.0
+    rho_right: float = 0.0
+
+    def __post_init__(self):
+        """Check that the radii are finite and non-negative."""
+        for name in ('rho_left', 'rho_right'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f'GaitCommand.{name} must be finite and >= 0, got {v!r}')
+
+
+#: (s, beta, spin) of each pattern; see the module docstring. Limbs 3 and 4 are
+#: mirror images (about the XZ plane), so they turn in opposite senses about their
+#: own +Z (the paper's text: limb 3 anti-clockwise, limb 4 clockwise to go forward)
+#: and touch the ground together with both tips sweeping backward. design.md 2.5's
+#: "s = +1 on limbs 3 and 4" turns both the same way: their strokes then cancel
+#: along X (see test_gait.py::test_crawl_strokes_push_the_robot).
+FORWARD_LEFT = (-1.0, 0.0, 1.0)
+FORWARD_RIGHT = (1.0, math.pi, 1.0)
+BACKWARD_LEFT = (1.0, math.pi, 1.0)
+BACKWARD_RIGHT = (-1.0, 0.0, 1.0)
+TURN_LEFT = (1.0, math.pi, 1.0)      # the paper's x = rho cos(wt), y = rho sin(wt + pi)
+TURN_RIGHT = (-1.0, math.pi, 1.0)    # x flipped
+LEAN_FORWARD = (1.0, math.pi, 0.0)   # x = +rho: body tip toward +X
+LEAN_BACKWARD = (1.0, 0.0, 0.0)      # x = -rho
+
+
+def targets(command, params):
+    """
+    Return the target (rho, pattern) of each role (body, front, left, right).
+
+    ``pattern`` None means the role rests (rho 0) in whatever pattern it has.
+    """
+    rest = (0.0, None)
+    mode, rho3, rho4 = command.mode, command.rho_left, command.rho_right
+    rho3, rho4 = min(rho3, params.rho_max), min(rho4, params.rho_max)
+    if mode in (Mode.FORWARD, Mode.BACKWARD):
+        forward = mode is Mode.FORWARD
+        lean = rest
+        if max(rho3, rho4) > params.cog_shift_threshold and params.cog_shift_rho > 0.0:
+            lean = (params.cog_shift_rho, LEAN_FORWARD if forward else LEAN_BACKWARD)
+        return (lean, rest,
+                (rho3, FORWARD_LEFT if forward else BACKWARD_LEFT),
+                (rho4, FORWARD_RIGHT if forward else BACKWARD_RIGHT))
+    if mode in (Mode.TURN_LEFT, Mode.TURN_RIGHT):
+        rho = 0.5 * (rho3 + rho4)
+        pattern = TURN_LEFT if mode is Mode.TURN_LEFT else TURN_RIGHT
+        return (rest, (rho, pattern), (rho, pattern), (rho, pattern))
+    return (rest, rest, rest, rest)
+
+
+class GaitOutput(NamedTuple):
+    """One tick of the gait, in physical limb order (limbs 1..4, muscles 1..3)."""
+
+    pressures: np.ndarray   # (12,) bar
+    theta: np.ndarray       # (4,) rad, each limb in its own base frame
+    phi: np.ndarray         # (4,) rad
+    lengths: np.ndarray     # (4, 3) m
+    mode: Mode              # the mode whose patterns are engaged
+    rho: np.ndarray         # (4,) m, per role (body, front, left, right)
+    saturated: int          # muscles cut off by the pressure limits this tick
+    limited: int            # muscles held back by max_step_bar this tick
+
+
+class Gait:
+    """
+    The gait for one robot: :meth:`evaluate` is steady state, :meth:`step` transitions.
+
+    ``params`` is a :class:`~tetrabot_ros.model.params.ModelParams`; time ``t`` is in seconds,
+    the phase 2 pi t / (tau * tick) comes from it (so jitter does not drift the gait).
+    """
+
+    def __init__(self, params, orientation=None):
+        """Start at rest, in ``orientation`` (default: the canonical one)."""
+        self.params = params
+        self.pressure_map = PressureMap(params)
+        self.orientation = orientation or orientations()[0]
+        self.command = GaitCommand()
+        self.mode = Mode.STOP
+        self.limited_total = 0
+        self._pending = None
+        self._rho = np.zeros(4)
+        self._patterns = [None] * 4
+        self._phi_cache = (None, None)
+        self._const_cache = {}
+        self._last = None
+        self._t_last = None
+        self._omega = 2.0 * math.pi / params.period
+
+    # --- commands ---------------------------------------------------------------
+    def set_command(self, command):
+        """Set the command that :meth:`step` moves toward."""
+        self.command = command
+
+    def set_orientation(self, orientation):
+        """Remap to ``orientation``: :meth:`step` ramps through neutral, then switches."""
+        self._pending = None if orientation == self.orientation else orientation
+
+    @property
+    def remapping(self):
+        """Whether a remap is under way (ramping to neutral)."""
+        return self._pending is not None
+
+    # --- evaluation ---------------------------------------------------------------
+    def evaluate(self, command, t, orientation=None):
+        """Return the steady-state :class:`GaitOutput` of ``command`` at time ``t``."""
+        goal = targets(command, self.params)
+        rho = np.array([r for r, _ in goal])
+        patterns = [p for _, p in goal]
+        return self._pose(rho, patterns, t, orientation or self.orientation, command.mode,
+                          limit=False)
+
+    def step(self, t, command=None):
+        """Advance one tick toward ``command`` (default: the last one set) at time ``t``."""
+        if command is not None:
+            self.command = command
+        goal = targets(self.command, self.params)
+        # rho slews by rho_rate * dt, dt the time since the last step (one tick at first,
+        # at most two ticks, so a stalled caller cannot make rho jump)
+        dt = self.params.tick if self._t_last is None else t - self._t_last
+        self._t_last = t
+        drho = self.params.rho_rate * min(max(dt, 0.0), 2.0 * self.params.tick)
+        engaged = True
+        for j, (rho_goal, pattern) in enumerate(goal):
+            switching = pattern is not None and pattern != self._patterns[j]
+            if self._pending is not None or switching:
+                rho_goal = 0.0
+            engaged &= not switching
+            self._rho[j] = _toward(self._rho[j], rho_goal, drho)
+            if self._rho[j] == 0.0 and pattern is not None and self._pending is None:
+                self._patterns[j] = pattern
+        if self._pending is not None and not self._rho.any():
+            self.orientation, self._pending = self._pending, None
+        if engaged and self._pending is None:
+            self.mode = self.command.mode
+        return self._pose(self._rho, self._patterns, t, self.orientation, self.mode, limit=True)
+
+    # --- internals ------------------------------------------------------------------
+    def _phi(self, rho):
+        """Return phi for each role's radius (eq 8b), cached while rho does not change."""
+        key, phi = self._phi_cache
+        if key != rho.tobytes():
+            phi = phi_from_radius(rho, self.params.limb_length)
+            self._phi_cache = (rho.tobytes(), phi)
+        return phi
+
+    def _constants(self, patterns, orientation):
+        """Return (s, beta, spin, psi, order) arrays, cached per patterns and orientation."""
+        key = (tuple(patterns), orientation.index)
+        cached = self._const_cache.get(key)
+        if cached is None:
+            s, beta, spin = np.array([pat or (1.0, 0.0, 0.0) for pat in patterns]).T
+            order = np.asarray(orientation.role_of_limb)
+            cached = (s, beta, spin, np.asarray(orientation.psi)[order], order)
+            self._const_cache[key] = cached
+        return cached
+
+    def _pose(self, rho, patterns, t, orientation, mode, limit):
+        p = self.params
+        s, beta, spin, psi, order = self._constants(patterns, orientation)
+        angle = spin * (self._omega * t) + beta
+        x = -s * rho * np.cos(angle)
+        y = rho * np.sin(angle)
+        theta_role = np.where(rho > 0.0, np.arctan2(y, x), 0.0)     # eq (8a)
+        phi_role = self._phi(rho)                                   # eq (8b)
+        # role j's target is theta - psi_j for the physical limb playing it (see Orientation)
+        theta = wrap_angle(theta_role[order] - psi)
+        phi = phi_role[order]
+        lengths = lengths_from_config(theta, phi, p.muscle_radius)  # eq (1)
+        pressures = self.pressure_map(lengths.reshape(12))
+        limited = 0
+        if limit and self._last is not None:
+            step = pressures - self._last
+            over = np.abs(step) > p.max_step_bar
+            limited = int(np.count_nonzero(over))
+            if limited:
+                pressures = self._last + np.minimum(np.maximum(step, -p.max_step_bar),
+                                                    p.max_step_bar)
+                self.limited_total += limited
+        if limit:
+            self._last = pressures
+        return GaitOutput(pressures, theta, phi, lengths, mode, rho.copy(),
+                          self.pressure_map.last_saturated, limited)
+
+
+def _toward(value, goal, max_step):
+    """Move ``value`` toward ``goal`` by at most ``max_step``."""
+    if abs(goal - value) <= max_step:
+        return goal
+    return value + math.copysign(max_step, goal - value)
+
+
+def steady_max_step_bar(params):
+    """
+    Return the largest per-tick pressure step of the fastest steady gait (rho = rho_max).
+
+    A muscle's length swings with amplitude r phi; at angular rate 2 pi / tau per tick
+    its pressure moves at most gain * r * phi * 2 pi / tau per tick.
+    """
+    phi = phi_from_radius(params.rho_max, params.limb_length)
+    return (params.pressure_gain_bar_per_m * params.muscle_radius * phi * 2.0 * math.pi /
+            params.gait_period_ticks)

@@ -1,0 +1,345 @@
+"""
+Model parameters, loaded from the one YAML file the nodes also read (config/tetrabot.yaml).
+
+The file is a ROS 2 params file: the model section is ``/**: ros__parameters``
+(node sections such as ``/**/gait_generator`` belong to the nodes and are left
+alone); a plain mapping of the same names is accepted too. Unknown names in the
+model section (other than ROS's own ``use_sim_time``), missing names, wrong types
+and values out of range raise :class:`ParamError` with a message that says what to
+fix. Scalars are typed as rcl's parser types them, so the library reads a file as
+the nodes do; :func:`ros_arg_layers` and :func:`parameter_sources` tell which
+``--params-file`` or ``-p`` arguments gave a node a parameter.
+"""
+
+import dataclasses
+import math
+import os
+from pathlib import Path
+import re
+import sys
+
+import yaml
+
+CONFIG_NAME = 'tetrabot.yaml'
+
+#: Parameters every rclpy node declares itself; a ``/**`` section may set them.
+ROS_NODE_PARAMETERS = ('use_sim_time', 'start_type_description_service')
+
+#: ROS arguments (after ``--ros-args``) that take a value.
+_ROS_VALUE_FLAGS = ('-r', '--remap', '-e', '--enclave', '--log-level', '--log-file-name',
+                    '--log-config-file')
+
+
+class ParamError(ValueError):
+    """A parameter file or value that cannot be used."""
+
+
+@dataclasses.dataclass(frozen=True)
+class ModelParams:
+    """Every model parameter; see config/tetrabot.yaml for meanings and units."""
+
+    limb_length: float
+    muscle_radius: float
+    gait_period_ticks: float
+    tick: float
+    rho_max: float
+    sigma_max: float
+    deadzone: float
+    rho_rate: float
+    pressure_gain_bar_per_m: float
+    pressure_offset_bar: float
+    pressure_min_bar: float
+    pressure_max_bar: float
+    max_step_bar: float
+    cog_shift_threshold: float
+    cog_shift_rho: float
+
+    def __post_init__(self):
+        """Check every value; raise ParamError naming the parameter and the fix."""
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise ParamError(f'parameter {f.name!r} must be a finite number, got {v!r}')
+            object.__setattr__(self, f.name, float(v))
+        positive = ('limb_length', 'muscle_radius', 'gait_period_ticks', 'tick', 'rho_max',
+                    'sigma_max', 'rho_rate', 'pressure_gain_bar_per_m', 'max_step_bar')
+        for name in positive:
+            if getattr(self, name) <= 0.0:
+                raise ParamError(f'parameter {name!r} must be > 0, got {getattr(self, name)}')
+        for name in ('deadzone', 'cog_shift_threshold', 'cog_shift_rho'):
+            if getattr(self, name) < 0.0:
+                raise ParamError(f'parameter {name!r} must be >= 0, got {getattr(self, name)}')
+        if self.pressure_min_bar >= self.pressure_max_bar:
+            raise ParamError('pressure_min_bar must be below pressure_max_bar '
+                             f'({self.pressure_min_bar} >= {self.pressure_max_bar})')
+        if self.deadzone >= self.sigma_max:
+            raise ParamError(f'deadzone ({self.deadzone}) must be below sigma_max '
+                             f'({self.sigma_max})')
+        from .kinematics import G_MAX
+        reach = G_MAX * self.limb_length
+        for name in ('rho_max', 'cog_shift_rho'):
+            if getattr(self, name) > reach:
+                raise ParamError(f"{name} = {getattr(self, name)} m is beyond the limb's reach "
+                                 f'{reach:.4f} m (0.72461 * limb_length)')
+
+    @property
+    def period(self):
+        """Gait period in seconds, tau * tick."""
+        return self.gait_period_ticks * self.tick
+
+    def replace(self, **changes):
+        """Return a copy with ``changes`` applied (and checked)."""
+        return dataclasses.replace(self, **changes)
+
+
+def names():
+    """Return the parameter names in file order."""
+    return tuple(f.name for f in dataclasses.fields(ModelParams))
+
+
+def default_config_path():
+    """
+    Return the installed (or source-tree) config/tetrabot.yaml.
+
+    Looks in $TETRABOT_CONFIG, the ament index share directory, sys.prefix/share,
+    then the source checkout.
+    """
+    candidates = []
+    if os.environ.get('TETRABOT_CONFIG'):
+        candidates.append(Path(os.environ['TETRABOT_CONFIG']))
+    try:
+        from ament_index_python.packages import get_package_share_directory
+        candidates.append(Path(get_package_share_directory('tetrabot_ros')) / 'config' /
+                          CONFIG_NAME)
+    except Exception:  # not installed through colcon, or ament_index missing
+        pass
+    candidates.append(Path(sys.prefix) / 'share' / 'tetrabot_ros' / 'config' / CONFIG_NAME)
+    candidates.append(Path(__file__).resolve().parents[2] / 'config' / CONFIG_NAME)
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ParamError('config/tetrabot.yaml not found; looked in: ' +
+                     ', '.join(str(p) for p in candidates))
+
+
+# --- ROS params files, typed and matched as rcl and rclpy do ---------------------------
+_TRUE = ('Y', 'y', 'yes', 'Yes', 'YES', 'true', 'True', 'TRUE', 'on', 'On', 'ON')
+_FALSE = ('N', 'n', 'no', 'No', 'NO', 'false', 'False', 'FALSE', 'off', 'Off', 'OFF')
+_INT = re.compile(r'[+-]?(0[xX][0-9a-fA-F]+|0[0-7]*|[1-9][0-9]*)')
+_FLOAT = re.compile(r'[+-]?((\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|inf(inity)?|nan)', re.IGNORECASE)
+_HEX_FLOAT = re.compile(r'[+-]?0[xX]([0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]+)'
+                        r'([pP][+-]?\d+)?')
+_YAML_INF_NAN = re.compile(r'[+-]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)')
+
+
+def rcl_scalar(text):
+    """
+    Return a plain (unquoted) YAML scalar typed as rcl_yaml_param_parser types it.
+
+    As ``get_value()`` in rcl_yaml_param_parser/src/parse.c: the YAML 1.1 booleans,
+    then a C ``strtol`` integer (0x.., 0..), then a ``strtod`` double (also ``1e3``,
+    ``nan``, ``.inf``), else the string.
+    """
+    if text in _TRUE or text in _FALSE:
+        return text in _TRUE
+    if _INT.fullmatch(text):
+        digits = text.lstrip('+-')
+        base = 16 if digits[:2] in ('0x', '0X') else 8 if digits.startswith('0') else 10
+        value = int(text, base) if base != 8 else int(text[:-len(digits)] + '0o' + digits, 8)
+        if -2 ** 63 <= value < 2 ** 63:
+            return value
+    if _YAML_INF_NAN.fullmatch(text):
+        return float(text.replace('.', ''))
+    if _FLOAT.fullmatch(text) or _HEX_FLOAT.fullmatch(text):
+        value = float(text) if _FLOAT.fullmatch(text) else float.fromhex(text)
+        if not math.isinf(value) or 'inf' in text.lower():  # strtod overflow: a string
+            return value
+    return text
+
+
+class _RclLoader(yaml.SafeLoader):
+    """Safe YAML loader whose plain scalars are typed by :func:`rcl_scalar`."""
+
+    yaml_implicit_resolvers = {}
+
+
+def _construct_scalar(loader, node):
+    text = loader.construct_scalar(node)
+    return text if node.style in ("'", '"') else rcl_scalar(text)
+
+
+_RclLoader.add_constructor('tag:yaml.org,2002:str', _construct_scalar)
+
+
+def read_params_file(path):
+    """Return the top-level mapping of a ROS params file; raise ParamError saying why not."""
+    try:
+        data = yaml.load(Path(path).read_text(), Loader=_RclLoader)
+    except OSError as err:
+        raise ParamError(f'cannot read parameter file {path}: {err.strerror or err}') from err
+    except yaml.YAMLError as err:
+        mark = getattr(err, 'problem_mark', None)
+        where = f' at line {mark.line + 1}, column {mark.column + 1}' if mark else ''
+        what = getattr(err, 'problem', None) or ' '.join(str(err).split())
+        raise ParamError(f'cannot read parameter file {path}: invalid YAML{where}: {what}'
+                         ) from err
+    if data is None:
+        raise ParamError(f'{path}: the file is empty')
+    if not isinstance(data, dict):
+        raise ParamError(f'{path}: expected a mapping at the top level')
+    return data
+
+
+def _flatten(values, prefix=''):
+    """Return nested parameter mappings as {'a.b': value}, as ROS names them."""
+    flat = {}
+    for key, value in values.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            flat.update(_flatten(value, name + '.'))
+        else:
+            flat[name] = value
+    return flat
+
+
+def params_file_sections(path, data=None):
+    """
+    Return [(node key, {parameter: value})] of a ROS params file, in file order.
+
+    Node keys nest as rcl nests them (``/robot1: {gait_generator: {ros__parameters:
+    ...}}`` is ``/robot1/gait_generator``); parameter groups are flattened to
+    ``group.name``. A file without any ``ros__parameters`` section raises ParamError.
+    """
+    def sections(mapping, prefix):
+        for key, value in mapping.items():
+            if not isinstance(value, dict):
+                continue
+            name = f'{prefix}/{key}' if prefix else str(key)
+            if 'ros__parameters' not in value:
+                yield from sections(value, name)
+            elif not isinstance(value['ros__parameters'], dict):
+                raise ParamError(f'{path}: {name}: ros__parameters must be a mapping of '
+                                 'parameter names to values')
+            else:
+                yield name, _flatten(value['ros__parameters'])
+
+    found = list(sections(read_params_file(path) if data is None else data, ''))
+    if not found:
+        raise ParamError(f'{path}: not a ROS params file: no ros__parameters section (write '
+                         '"/**:" or "/**/<node>:", then "  ros__parameters:" and the values)')
+    return found
+
+
+def node_key_matches(key, fqn):
+    """
+    Return whether params-file node ``key`` applies to the node named ``fqn``.
+
+    As rclpy's ``_populate_node_parameters_from_rcl_params``: a missing leading ``/``
+    is added, ``/*`` matches one name token and ``/**`` any number.
+    """
+    key = key if key.startswith('/') else '/' + key
+    return re.fullmatch(key.replace('/*', r'(/\w+)'), fqn) is not None
+
+
+def ros_arg_layers(argv):
+    """
+    Return the parameter layers of ``argv`` in command-line order: [(source, sections)].
+
+    ``--params-file F`` gives (F, its sections); ``-p [node:]name:=value`` gives
+    ('-p name:=value', [(node or '/**', {name: value})]). Only arguments after
+    ``--ros-args`` (up to ``--``) count. An unreadable or malformed params file
+    raises ParamError naming the file.
+    """
+    layers = []
+    in_ros = False
+    args = iter(argv)
+    for arg in args:
+        if arg == '--ros-args':
+            in_ros = True
+        elif arg == '--':
+            in_ros = False
+        elif in_ros and arg == '--params-file':
+            path = next(args, None)
+            if path is not None:
+                layers.append((path, params_file_sections(path)))
+        elif in_ros and arg in ('-p', '--param'):
+            rule = next(args, '')
+            target, sep, text = rule.partition(':=')
+            node, _, name = target.rpartition(':')
+            try:
+                value = yaml.load(text, Loader=_RclLoader)
+            except yaml.YAMLError:  # rcl itself rejects it, with its own message
+                continue
+            if sep and name:
+                layers.append((f'-p {rule}', [(node or '/**', {name: value})]))
+        elif in_ros and arg in _ROS_VALUE_FLAGS:
+            next(args, None)
+    return layers
+
+
+def parameter_sources(layers, fqn, name):
+    """
+    Return [(value, source)] of every layer that sets ``name`` for node ``fqn``; last wins.
+
+    As rcl and rclpy merge them: each node key collects its values in command-line
+    order, and the keys that match the node apply in the order they first appeared
+    (so a ``/**`` value in a later file loses to an earlier ``/**/node`` key).
+    An empty list sets nothing (rcl leaves the parameter unset, or as it was).
+    """
+    entries = {}
+    for source, sections in layers:
+        for key, values in sections:
+            entry = entries.setdefault(key if key.startswith('/') else '/' + key, {})
+            for k, v in values.items():
+                if v != []:
+                    entry.setdefault(k, []).append((v, source))
+    return [found for key, entry in entries.items()
+            if name in entry and node_key_matches(key, fqn) for found in entry[name]]
+
+
+def parameter_source(layers, fqn, name):
+    """Return (value, source) of the layer whose value ``name`` gets for ``fqn``, or None."""
+    found = parameter_sources(layers, fqn, name)
+    return found[-1] if found else None
+
+
+def ros_type(value):
+    """Return the ROS parameter type name of a params-file value ('double', ...) or None."""
+    kinds = {bool: 'bool', int: 'integer', float: 'double', str: 'string'}
+    if not isinstance(value, list):
+        return kinds.get(type(value))
+    types = {kinds.get(type(v)) for v in value}
+    return f'{types.pop()}_array' if len(types) == 1 and None not in types else None
+
+
+def read_mapping(path):
+    """
+    Return the model section of a params file: ``/**: ros__parameters`` or a plain mapping.
+
+    Node sections (``/**/gait_generator``, ...) are the nodes' and are not read.
+    """
+    data = read_params_file(path)
+    if not any(isinstance(v, dict) and 'ros__parameters' in v for v in data.values()):
+        return data
+    model = [values for key, values in params_file_sections(path, data) if key == '/**']
+    if not model:
+        raise ParamError(f'{path}: no "/**: ros__parameters" section with the model parameters')
+    return model[-1]
+
+
+def load_params(path=None, **overrides):
+    """Return :class:`ModelParams` from ``path`` (default: the installed file) and overrides."""
+    path = Path(path) if path is not None else default_config_path()
+    values = {k: v for k, v in read_mapping(path).items() if k not in ROS_NODE_PARAMETERS}
+    unknown = set(values) - set(names())
+    if unknown:
+        raise ParamError(f'{path}: unknown model parameter(s) {", ".join(sorted(unknown))}'
+                         ' (node parameters go in a node section such as /**/gait_generator)')
+    unknown = set(overrides) - set(names())
+    if unknown:
+        raise ParamError(f'unknown model parameter(s): {", ".join(sorted(unknown))}')
+    values.update(overrides)
+    missing = [n for n in names() if n not in values]
+    if missing:
+        raise ParamError(f'{path}: missing parameter(s) {", ".join(missing)}')
+    return ModelParams(**values)

@@ -1,0 +1,350 @@
+"""
+pressure_driver: 12 regulator setpoints from pressure commands, with safety.
+
+Subscribes pressure/command (std_msgs/Float64MultiArray, Pa, physical order) and
+estop (std_msgs/Bool, true latches); publishes pressure/measured and
+/diagnostics; services ~/estop and ~/reset (std_srvs/Trigger).
+
+Each accepted command is written at once and the last setpoints re-written at
+rate_hz. Refused: wrong length, NaN/inf, outside [min, max]. Slew limited per
+channel. No command for command_timeout: ramp to the safe pressure and report
+ERROR. E-stop, backend loss and SIGINT/SIGTERM: safe pressure at once (on
+backend loss an ERROR diagnostic first, then exit 1). Commands the publisher
+sent but the command queue dropped are counted from the DDS publication
+sequence numbers. Parameters: config/driver.yaml; channel map: config/channels.yaml.
+
+usage: pressure_driver [--ros-args --params-file config/driver.yaml -p backend:=mock]
+"""
+
+import inspect
+import sys
+import time
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.duration import Duration
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_msgs.msg import Bool, Float64MultiArray
+from std_srvs.srv import Trigger
+
+from .lifecycle import ConfigError, declare_params, run_node
+from .messages import COMMAND_QOS, pressure_msg, pressures_from_msg
+from ..core.safety import DropCounter, Limits, Refused, State, Supervisor, TrackingMonitor
+from ..hardware import (backend_class, BackendError, BackendUnavailable, ChannelMap,
+                        create_backend, LinkLost, load_channel_map)
+from ..hardware.channels import channel_name, CHANNELS
+from ..model.pressure import bar_text, PA_PER_BAR
+
+PARAMS = {
+    'backend': ('mock', 'regulator backend: mock, nidaqmx or can'),
+    'executor': ('events', 'rclpy executor: events (C++ EventsExecutor, about half the CPU '
+                           'per command) or single (SingleThreadedExecutor)'),
+    'channels_file': ('', 'channel map and scaling YAML (empty: built-in ITV3050 map, '
+                          'the same as config/channels.yaml)'),
+    'command_depth': (10, 'pressure/command queue depth (reliable); at least the command '
+                          'rate times the longest stall to ride out (10: 0.1 s at 100 Hz)',
+                      (1, 10000)),
+    'rate_hz': (50.0, 're-write rate of the last setpoints, Hz', (1.0, 1000.0)),
+    'min_pressure_bar': (0.0, 'lowest pressure a command may ask for, bar', (0.0, 9.0)),
+    'max_pressure_bar': (3.0, 'highest pressure a command may ask for, bar', (0.0, 9.0)),
+    'slew_rate_bar_per_s': (10.0, 'largest setpoint change per channel, bar/s', (0.001, 1e6)),
+    'command_timeout': (0.5, 'commands older than this drive to the safe pressure, s',
+                        (0.001, 3600.0)),
+    'safe_pressure_bar': (0.5, 'safe pressure (0.5 bar pre-pressure; 0 vents), bar', (0.0, 9.0)),
+    'max_write_errors': (5, 'consecutive failed writes that count as a lost backend', (1, 1000)),
+    'diagnostics_rate_hz': (1.0, '/diagnostics publication rate, Hz', (0.01, 100.0)),
+    'tracking_tolerance_bar': (0.3, 'a channel measured further than this from its setpoint, '
+                                    'bar, ...', (0.0, 9.0)),
+    'tracking_timeout': (1.0, '... for longer than this, s, is reported stuck', (0.0, 3600.0)),
+}
+_LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
+          'error': DiagnosticStatus.ERROR, 'stale': DiagnosticStatus.STALE}
+STUCK_LOG_PERIOD_S = 5.0
+
+
+class WithInfo:
+    """
+    A subscription callback that gets (message, message info) under either executor.
+
+    SingleThreadedExecutor calls a two-argument callback with both; rclpy 7.1's
+    EventsExecutor passes the (message, info) tuple as one argument.
+    """
+
+    __signature__ = inspect.Signature([
+        inspect.Parameter(name, inspect.Parameter.POSITIONAL_ONLY) for name in ('msg', 'info')])
+
+    def __init__(self, callback):
+        self.callback = callback
+
+    def __call__(self, *args):
+        """Call ``callback(msg, info)``."""
+        self.callback(*(args[0] if len(args) == 1 else args))
+
+
+class PressureDriverNode(Node):
+    """Writes validated, slew-limited pressure setpoints to a regulator backend."""
+
+    def __init__(self):
+        super().__init__('pressure_driver')
+        p = declare_params(self, PARAMS)
+        try:
+            if p['executor'] not in ('events', 'single'):
+                raise ValueError(f'executor must be events or single, not {p["executor"]!r}')
+            self.limits = Limits(
+                min_pa=p['min_pressure_bar'] * PA_PER_BAR,
+                max_pa=p['max_pressure_bar'] * PA_PER_BAR,
+                slew_pa_per_s=p['slew_rate_bar_per_s'] * PA_PER_BAR,
+                command_timeout_s=p['command_timeout'],
+                safe_pa=p['safe_pressure_bar'] * PA_PER_BAR)
+            self.tracking = TrackingMonitor(p['tracking_tolerance_bar'] * PA_PER_BAR,
+                                            p['tracking_timeout'])
+            channel_map = (load_channel_map(p['channels_file']) if p['channels_file']
+                           else ChannelMap.default())
+            options = declare_params(self, {
+                f'{p["backend"]}.{key}': (opt.default, opt.description)
+                for key, opt in backend_class(p['backend']).options.items()})
+            options = {key.split('.', 1)[1]: value for key, value in options.items()}
+            self.backend = create_backend(p['backend'], channel_map, **options)
+        except (ValueError, BackendUnavailable) as err:
+            raise ConfigError(f'pressure_driver: {err}') from None
+        self.executor_kind = p['executor']
+        self.backend_name = p['backend']
+        self.max_write_errors = p['max_write_errors']
+        self.command_depth = p['command_depth']
+        self.exit_code = None
+        self.lost = None   # why the backend was lost, and whether the safe state went out
+        self.write_errors = self.read_errors = self._consecutive_errors = 0
+        self.measured = None
+        self.stuck = []
+        self.drops = DropCounter()
+        self._last_log = ('', 0.0)
+        self._reported = (0, 0, 0, 0)
+        self.sup = Supervisor(self.limits, time.monotonic())
+        try:
+            self.backend.write(self.sup.output)
+        except BackendError as err:
+            self.backend.close()
+            raise ConfigError(f'pressure_driver: the first write failed: {err}') from None
+
+        self.measured_pub = self.create_publisher(Float64MultiArray, 'pressure/measured',
+                                                  COMMAND_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
+        self.command_sub = self.create_subscription(
+            Float64MultiArray, 'pressure/command', WithInfo(self._on_command),
+            QoSProfile(depth=p['command_depth'], reliability=ReliabilityPolicy.RELIABLE))
+        self.create_subscription(Bool, 'estop', self._on_estop_topic, COMMAND_QOS)
+        self.create_service(Trigger, '~/estop', self._on_estop_service)
+        self.create_service(Trigger, '~/reset', self._on_reset_service)
+        self.create_timer(1.0 / p['rate_hz'], self._on_tick)
+        self.create_timer(1.0 / p['diagnostics_rate_hz'], self._publish_diagnostics)
+        self.get_logger().info(
+            f'backend {self.backend_name}; limits {p["min_pressure_bar"]}..'
+            f'{p["max_pressure_bar"]} bar, slew {p["slew_rate_bar_per_s"]} bar/s, timeout '
+            f'{p["command_timeout"]} s, safe {p["safe_pressure_bar"]} bar')
+
+    def make_executor(self):
+        """Return the executor run_node spins this node with (parameter ``executor``)."""
+        if self.executor_kind == 'events':
+            try:
+                from rclpy.experimental.events_executor import EventsExecutor
+                return EventsExecutor()
+            except ImportError:
+                self.get_logger().warning('no EventsExecutor in this rclpy: single-threaded')
+        return SingleThreadedExecutor()
+
+    # --- commands and e-stop ------------------------------------------------------------
+
+    def _on_command(self, msg, info):
+        now = time.monotonic()
+        dropped = self.drops.dropped
+        self.drops.update(info.get('publication_sequence_number'),
+                          self.command_sub.get_publisher_count)
+        if self.drops.dropped > dropped:
+            self.get_logger().warning(
+                f'{self.drops.dropped} commands dropped so far: the command queue '
+                f'(command_depth {self.command_depth}) overflowed', throttle_duration_sec=5.0)
+        refused = self.sup.refused
+        try:
+            values = pressures_from_msg(msg)
+        except ValueError as err:
+            self.sup.refuse(Refused('layout', str(err)))
+        else:
+            if self.sup.command(values, now):
+                self._write(self.sup.step(now))
+        if self.sup.refused > refused:
+            self._log_refusal(now)
+
+    def _log_refusal(self, now):
+        err = self.sup.last_refusal
+        kind, since = self._last_log
+        if err.kind != kind or now - since >= 1.0:
+            self.get_logger().warning(f'refused command #{self.sup.refused}: {err}')
+            self._last_log = (err.kind, now)
+
+    def _on_estop_topic(self, msg):
+        if msg.data:
+            self._estop('estop topic')
+
+    def _on_estop_service(self, request, response):
+        self._estop('~/estop service')
+        response.success = True
+        response.message = 'e-stop latched: safe pressure until ~/reset'
+        return response
+
+    def _on_reset_service(self, request, response):
+        was = self.sup.state
+        response.success = self.sup.reset()
+        if was is State.ESTOP:
+            response.message = 'e-stop reset: waiting for a fresh command'
+            self.get_logger().info(response.message)
+        elif response.success:
+            response.message = 'no e-stop latched'
+        else:
+            response.message = 'backend lost: restart the driver'
+        return response
+
+    def _estop(self, source):
+        if self.sup.state is not State.ESTOP:
+            self.get_logger().error(f'e-stop from {source}: safe pressure until ~/reset')
+        self._write(self.sup.estop())
+
+    # --- backend ------------------------------------------------------------------------
+
+    def _on_tick(self):
+        now = time.monotonic()
+        self._write(self.sup.step(now))
+        try:
+            self.measured = self.backend.read()
+        except LinkLost as err:
+            self._lose_backend(err)
+            return
+        except BackendError as err:
+            self.read_errors += 1
+            self.get_logger().warning(f'read failed: {err}', throttle_duration_sec=1.0)
+            return
+        if self.measured is not None:
+            self.measured_pub.publish(pressure_msg(self.measured))
+            stuck = self.tracking.update(self.sup.output, self.measured, now)
+            self._log_stuck([channel_name(i) for i in stuck.nonzero()[0]], stuck)
+
+    def _log_stuck(self, names, mask):
+        """Log stuck channels at once when the set changes, then every few seconds."""
+        log = self.get_logger()
+        if names:
+            out, measured = self.sup.output, self.measured
+            text = 'not following the setpoint: ' + ', '.join(
+                f'{channel_name(i)} (setpoint {bar_text(out[i])} bar, measured '
+                f'{bar_text(measured[i])} bar)' for i in mask.nonzero()[0])
+            if names != self.stuck:
+                log.warning(text)
+            else:
+                log.warning(text, throttle_duration_sec=STUCK_LOG_PERIOD_S)
+        elif self.stuck:
+            log.info(f'following the setpoint again: {" ".join(self.stuck)}')
+        self.stuck = names
+
+    def _write(self, setpoints):
+        try:
+            self.backend.write(setpoints)
+        except LinkLost as err:
+            self._lose_backend(err)
+        except BackendError as err:
+            self.write_errors += 1
+            self._consecutive_errors += 1
+            self.get_logger().warning(f'write failed: {err}', throttle_duration_sec=1.0)
+            if self._consecutive_errors >= self.max_write_errors:
+                self._lose_backend(f'{self._consecutive_errors} writes failed in a row')
+        else:
+            self._consecutive_errors = 0
+
+    def _lose_backend(self, why):
+        """Write the safe state, report ERROR on /diagnostics and have run_node exit 1."""
+        if self.sup.state is State.FAULT:
+            return
+        try:
+            self.backend.write(self.sup.fault())
+            self.lost = (str(why), 'safe state written')
+        except BackendError as err:
+            self.lost = (str(why), f'could not write the safe state: {err}')
+        self.get_logger().error(f'backend lost ({why}): {self.lost[1]}; exiting')
+        self._publish_diagnostics()
+        self.diag_pub.wait_for_all_acked(Duration(seconds=1.0))
+        self.exit_code = 1  # run_node stops spinning and calls on_shutdown
+
+    def on_shutdown(self):
+        """Write the safe state at once and close the backend (called by run_node)."""
+        try:
+            self.backend.write(self.sup.go_safe())
+            self.get_logger().info(
+                f'shutdown: wrote the safe state ({bar_text(self.limits.safe_pa)} bar)')
+        except BackendError as err:
+            self.get_logger().error(f'shutdown: could not write the safe state: {err}')
+        finally:
+            self.backend.close()
+            self.get_logger().info(
+                f'commands: {self.sup.accepted} accepted, {self.sup.refused} refused, '
+                f'{self.drops.dropped} dropped')
+
+    # --- diagnostics --------------------------------------------------------------------
+
+    def _publish_diagnostics(self):
+        now = time.monotonic()
+        sup = self.sup
+        level, message = self._summary(now)
+        counts = (sup.refused, self.drops.dropped, self.write_errors, self.read_errors)
+        news = [f'{new - old} {what} since last report' for new, old, what in
+                zip(counts, self._reported, ('refused', 'dropped', 'write errors', 'read errors'))
+                if new > old]
+        self._reported = counts
+        if news and level == 'ok':
+            level = 'warn'
+        values = {
+            'backend': self.backend_name, 'state': sup.state.value,
+            'link': 'lost' if sup.state is State.FAULT else 'ok',
+            'command age (s)': f'{sup.command_age(now):.3f}',
+            'commands accepted': sup.accepted, 'commands refused': sup.refused,
+            'commands dropped': self.drops.dropped,
+            'drop gaps not counted (several publishers)': self.drops.uncounted,
+            'last refusal': sup.last_refusal or '', 'commands ignored while latched': sup.ignored,
+            'write errors': self.write_errors, 'read errors': self.read_errors,
+            'stuck channels': ' '.join(self.stuck),
+        }
+        out = sup.output
+        for i in range(CHANNELS):
+            name = channel_name(i)
+            values[f'{name} setpoint (Pa)'] = f'{out[i]:.0f}'
+            if self.measured is not None:
+                values[f'{name} measured (Pa)'] = f'{self.measured[i]:.0f}'
+            values[f'{name} saturations'] = int(sup.saturations[i])
+        status = DiagnosticStatus(
+            level=_LEVEL[level], name='pressure_driver: regulators',
+            message='; '.join([message] + news), hardware_id=self.backend_name,
+            values=[KeyValue(key=k, value=str(v)) for k, v in values.items()])
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = self.get_clock().now().to_msg()
+        self.diag_pub.publish(array)
+
+    def _summary(self, now):
+        state = self.sup.state
+        if state is State.FAULT:
+            return 'error', 'backend lost ({}): {}'.format(*self.lost)
+        if state is State.ESTOP:
+            return 'error', 'e-stop latched: safe pressure until ~/reset'
+        if state is State.STALE:
+            return 'error', (f'no command for {self.sup.command_age(now):.2f} s: '
+                             f'going to the safe pressure')
+        if self.stuck:
+            return 'error', f'not following the setpoint: {" ".join(self.stuck)}'
+        if state is State.WAITING:
+            return 'stale', 'waiting for commands: holding the safe pressure'
+        return 'ok', 'following commands'
+
+
+def main(args=None):
+    """Run the pressure_driver node."""
+    sys.exit(run_node(lambda: PressureDriverNode(), args, __doc__))
+
+
+if __name__ == '__main__':
+    main()

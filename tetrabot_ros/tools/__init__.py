@@ -1,0 +1,1 @@
+"""The ``tetrabot`` command: its subcommands, the demo, offline replay, process helpers."""
