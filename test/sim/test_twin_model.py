@@ -1,0 +1,145 @@
+"""The twin's model: PCC geometry of the hinge chains, pressure input checks, sensors, scenes."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from tetrabot_ros.model import kinematics
+from tetrabot_ros.model.params import load_params
+from tetrabot_ros.sim.mjcf import hinge_angles, TwinParams
+from tetrabot_ros.sim.scene import load_scene, parse_scene, SceneError
+
+mujoco = pytest.importorskip('mujoco')
+
+from tetrabot_ros.sim.twin import import_mujoco, Twin  # noqa: E402
+
+PARAMS = load_params()
+
+
+@pytest.fixture(scope='module')
+def twin():
+    t = Twin(PARAMS)
+    yield t
+    t.close()
+
+
+def test_a_constant_bend_puts_every_tip_on_the_pcc_arc(twin):
+    """Every (theta, phi) the gait uses: phi up to rho_max's, theta all round; 3 mm."""
+    m, d = twin.model, mujoco.MjData(twin.model)
+    phi_max = float(kinematics.phi_from_radius(PARAMS.rho_max, PARAMS.limb_length))
+    n = twin.twin.segments
+    worst = 0.0
+    for theta in np.linspace(-np.pi, np.pi, 25):
+        for phi in np.linspace(0.0, phi_max, 7):
+            ax, ay = hinge_angles(theta, phi, n)
+            d.qpos[:] = 0.0
+            d.qpos[3] = 1.0
+            for k in range(4):
+                d.qpos[7 + 2 * n * k:7 + 2 * n * (k + 1):2] = ax
+                d.qpos[8 + 2 * n * k:7 + 2 * n * (k + 1):2] = ay
+            mujoco.mj_kinematics(m, d)
+            hub = d.xpos[m.body('hub').id]
+            for k in range(4):
+                tip = d.site(f'limb{k + 1}_tip').xpos - hub
+                want = kinematics.limb_rotations()[k] @ kinematics.limb_point(
+                    theta, phi, PARAMS.limb_length)
+                worst = max(worst, float(np.linalg.norm(tip - want)))
+    assert worst < 0.003, f'tip {worst * 1e3:.2f} mm off the PCC arc'
+
+
+def test_the_shape_follows_the_differential_pressure(twin):
+    """Pressures of a gait tick, lagged and settled: the limb takes eq (2)'s (theta, phi)."""
+    l = kinematics.lengths_from_config(0.7, 0.6, PARAMS.muscle_radius)  # noqa: E741
+    p = np.tile(l * PARAMS.pressure_gain_bar_per_m + 1.0, 4)
+    t = Twin(PARAMS)
+    t.command(p)
+    t.advance(0.01)
+    assert t.phi[0] < 0.1, 'the regulators lag: the shape cannot follow at once'
+    t.advance(1.5)
+    np.testing.assert_allclose(t.theta, 0.7, atol=1e-3)
+    np.testing.assert_allclose(t.phi, 0.6, atol=1e-3)
+
+
+@pytest.mark.parametrize('bad, words', [
+    ([float('nan')] + [0.5] * 11, 'not finite'),
+    ([0.5] * 11 + [3.5], 'channel 11 = 3.5 bar is outside'),
+    ([-0.1] + [0.5] * 11, 'channel 0 = -0.1 bar is outside'),
+    ([0.5] * 4, 'takes 12 pressures'),
+])
+def test_bad_pressures_are_refused_and_nothing_is_applied(twin, bad, words):
+    before = twin.bank._target.copy()
+    with pytest.raises(ValueError, match=words):
+        twin.command(bad)
+    np.testing.assert_array_equal(twin.bank._target, before)
+
+
+def test_the_imu_reads_gravity_up_at_rest_and_the_robot_stands():
+    t = Twin(PARAMS)
+    t.advance(1.0)
+    acc, gyro, quat = t.imu()
+    np.testing.assert_allclose(acc, [0.0, 0.0, 9.81], atol=0.05)
+    assert np.abs(gyro).max() < 0.01
+    assert abs(abs(quat[0]) - 1.0) < 1e-3
+    assert t.upright() > 0.999
+    assert kinematics.top_limb_from_up(t.up_in_robot())[0] == 1
+    assert t.pose()[0][2] > 0.03
+
+
+def test_a_vented_robot_is_floppy_and_slumps():
+    """Common mode sets stiffness: at 0 bar the same (straight) shape cannot hold the hub up."""
+    heights = {}
+    for p in (0.0, PARAMS.pressure_offset_bar):
+        t = Twin(PARAMS)
+        t.command(np.full(12, p))
+        t.advance(1.5)
+        heights[p] = t.pose()[0][2]
+    assert heights[0.0] < heights[PARAMS.pressure_offset_bar] - 0.01, heights
+
+
+def test_a_missing_mujoco_says_how_to_install_it(monkeypatch):
+    monkeypatch.setitem(sys.modules, 'mujoco', None)
+    with pytest.raises(ImportError, match=r'tetrabot_ros\[sim\]|rosdep'):
+        import_mujoco()
+
+
+def test_twin_parameters_are_checked():
+    with pytest.raises(ValueError, match='segments must be an integer >= 8'):
+        TwinParams(segments=4)
+    with pytest.raises(ValueError, match='friction'):
+        TwinParams(friction=float('nan'))
+
+
+def test_a_scene_puts_boxes_in_the_world(tmp_path):
+    path = tmp_path / 'ledge.yaml'
+    path.write_text('friction: 0.8\nboxes:\n  - name: ledge\n    size: [1, 1, 0.1]\n'
+                    '    pos: [0.6, 0, 0.05]\n')
+    scene = load_scene(path)
+    assert scene.friction == 0.8 and scene.boxes[0].name == 'ledge'
+    t = Twin(PARAMS, scene=scene)
+    geom = t.model.geom('ledge')
+    np.testing.assert_allclose(geom.size, [0.5, 0.5, 0.05])
+    assert t.model.geom('floor').friction[0] == pytest.approx(0.8)
+
+
+@pytest.mark.parametrize('data, words', [
+    ([1, 2], 'expected a mapping'),
+    ({'boxs': []}, 'unknown key'),
+    ({'boxes': [{'size': [1, 1, 1]}]}, r'boxes\[0\]: missing pos'),
+    ({'boxes': [{'size': [1, 0, 1], 'pos': [0, 0, 0]}]}, r'boxes\[0\].size must be > 0'),
+    ({'boxes': [{'size': [1, 1], 'pos': [0, 0, 0]}]}, 'three numbers'),
+    ({'boxes': [{'size': [1, 1, 1], 'pos': [0, 'x', 0]}]}, 'finite numbers'),
+    ({'friction': -1}, 'friction must be'),
+])
+def test_scene_errors_say_what_to_fix(data, words):
+    with pytest.raises(SceneError, match=words):
+        parse_scene(data, 'scene.yaml')
+
+
+def test_an_unreadable_scene_file_is_named(tmp_path):
+    with pytest.raises(SceneError, match='cannot read scene file'):
+        load_scene(tmp_path / 'missing.yaml')
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('boxes: [\n')
+    with pytest.raises(SceneError, match='invalid YAML at line'):
+        load_scene(bad)

@@ -1,0 +1,210 @@
+"""
+The twin's MJCF: four hinge-chain limbs on a hub, a floor and scene boxes.
+
+Each limb is placed as corrected eq (9) places it (``kinematics.limb_rotations``) and
+cut into ``segments`` equal pieces of a capsule of ``limb_diameter``; the joints sit at
+the segment midpoints (half a segment at each end), each a pair of hinges about the
+segment's x then y axis. A limb of constant bend (theta, phi) turns every joint by
+R_Z(theta) R_Y(phi / N) R_Z(-theta) (eq 3 over one N-th of the limb); the hinge pair
+gives that joint's axis direction exactly (:func:`hinge_angles`), which puts the tip
+on the PCC arc of eqs (4)-(6) to well under a millimetre.
+
+Robot geoms collide with the world (floor, boxes) only, not with each other.
+"""
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from ..model.kinematics import limb_rotations
+
+#: The paper's stereo camera: 60 mm baseline, on the top limb's tip.
+STEREO_BASELINE = 0.060
+
+
+@dataclass(frozen=True)
+class TwinParams:
+    """
+    The twin's physical parameters; the README's "Digital twin" section states them.
+
+    Joint stiffness per hinge is ``stiffness_vented + stiffness_per_bar * mean P`` of
+    the limb (its common-mode pressure, bar) in N m/rad, damping ``damping_ratio``
+    of the critical value for the segment's armature.
+    """
+
+    segments: int = 8
+    limb_diameter: float = 0.040      # m
+    limb_mass: float = 0.15           # kg per limb
+    total_mass: float = 0.65          # kg, the hub is the rest
+    hub_radius: float = 0.03          # m
+    friction: float = 1.0             # sliding friction, robot and floor (friction tape)
+    timestep: float = 0.001           # s
+    servo_period: float = 0.01        # s, how often the hinge targets follow the regulators
+    stiffness_vented: float = 0.05    # N m/rad per hinge at 0 bar: a vented limb is floppy
+    stiffness_per_bar: float = 8.0    # N m/rad per hinge per bar of common-mode pressure
+    damping: float = 0.05             # N m s/rad per hinge
+    armature: float = 2e-4            # kg m^2 per hinge (numerical stability at 1 ms)
+    hinge_range: float = 0.6          # rad, each hinge's limit
+
+    def __post_init__(self):
+        """Check the values; raise ValueError naming the one to fix."""
+        if not isinstance(self.segments, int) or self.segments < 8:
+            raise ValueError(f'segments must be an integer >= 8, got {self.segments!r}')
+        for name in ('limb_diameter', 'limb_mass', 'hub_radius', 'timestep', 'servo_period',
+                     'armature', 'hinge_range'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v > 0.0):
+                raise ValueError(f'{name} must be a finite number > 0, got {v!r}')
+        for name in ('friction', 'stiffness_vented', 'stiffness_per_bar', 'damping'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f'{name} must be a finite number >= 0, got {v!r}')
+        if not self.total_mass > 4.0 * self.limb_mass:
+            raise ValueError(f'total_mass {self.total_mass} kg must exceed 4 limbs of '
+                             f'{self.limb_mass} kg (the hub has the rest)')
+
+
+def hinge_angles(theta, phi, segments):
+    """
+    Return the x and y hinge angles of a limb bent to (theta, phi), each shape (..., N).
+
+    The PCC arc turns each joint by J = R_Z(theta) R_Y(phi / N) R_Z(-theta) (eq 3 over
+    one N-th of the limb), so segment i's ideal frame is J^i. A hinge pair R_X R_Y
+    cannot twist, so joint i is solved in the frame the chain actually reached: its
+    angles turn the segment axis onto J^i's axis exactly. The tip, a sum of segment
+    axes, is then that of the ideal chain. ``theta`` and ``phi`` broadcast.
+    """
+    theta, phi = np.broadcast_arrays(np.asarray(theta, dtype=float),
+                                     np.asarray(phi, dtype=float))
+    a = phi / segments
+    ct, st = np.cos(theta), np.sin(theta)
+    ax = np.empty(theta.shape + (segments,))
+    ay = np.empty_like(ax)
+    frame = np.broadcast_to(np.eye(3), theta.shape + (3, 3))
+    for i in range(1, segments + 1):
+        sa, ca = np.sin(i * a), np.cos(i * a)
+        want = np.stack((ct * sa, st * sa, ca), axis=-1)          # z axis of J^i
+        local = np.einsum('...ji,...j->...i', frame, want)        # in the reached frame
+        ay[..., i - 1] = np.arcsin(np.clip(local[..., 0], -1.0, 1.0))
+        ax[..., i - 1] = np.arctan2(-local[..., 1], local[..., 2])
+        frame = frame @ _rx(ax[..., i - 1]) @ _ry(ay[..., i - 1])
+    return ax, ay
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack((np.stack((o, z, z), -1), np.stack((z, c, -s), -1),
+                     np.stack((z, s, c), -1)), -2)
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    o, z = np.ones_like(a), np.zeros_like(a)
+    return np.stack((np.stack((c, z, s), -1), np.stack((z, o, z), -1),
+                     np.stack((-s, z, c), -1)), -2)
+
+
+def _quat(R):
+    """Return the MuJoCo quaternion (w, x, y, z) of rotation matrix ``R``."""
+    w = math.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
+    x = math.copysign(math.sqrt(max(0.0, 1.0 + R[0, 0] - R[1, 1] - R[2, 2])) / 2.0,
+                      R[2, 1] - R[1, 2])
+    y = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] + R[1, 1] - R[2, 2])) / 2.0,
+                      R[0, 2] - R[2, 0])
+    z = math.copysign(math.sqrt(max(0.0, 1.0 - R[0, 0] - R[1, 1] + R[2, 2])) / 2.0,
+                      R[1, 0] - R[0, 1])
+    return w, x, y, z
+
+
+def _f(*values):
+    return ' '.join(f'{v:.9g}' for v in values)
+
+
+def _limb(k, L, tp):
+    """Return the MJCF of limb ``k`` (1..4): base piece, then N jointed segments."""
+    n, h, rad = tp.segments, L / tp.segments, tp.limb_diameter / 2.0
+    density_mass = tp.limb_mass / L                       # kg per metre of limb
+    geom = 'contype="1" conaffinity="2" condim="3"'
+    parts = [f'<body name="limb{k}" quat="{_f(*_quat(limb_rotations()[k - 1]))}">',
+             f'<geom type="capsule" fromto="0 0 0 0 0 {_f(h / 2)}" size="{_f(rad)}" '
+             f'mass="{_f(density_mass * h / 2)}" {geom}/>']
+    for i in range(1, n + 1):
+        length = h if i < n else h / 2.0
+        offset = h / 2.0 if i == 1 else h
+        parts.append(f'<body name="limb{k}_seg{i}" pos="0 0 {_f(offset)}">')
+        parts.append(f'<joint name="limb{k}_j{i}x" type="hinge" axis="1 0 0"/>')
+        parts.append(f'<joint name="limb{k}_j{i}y" type="hinge" axis="0 1 0"/>')
+        parts.append(f'<geom type="capsule" fromto="0 0 0 0 0 {_f(length)}" size="{_f(rad)}" '
+                     f'mass="{_f(density_mass * length)}" {geom}/>')
+    parts.append(f'<site name="limb{k}_tip" pos="0 0 {_f(h / 2.0)}" size="0.005"/>')
+    if k == 1:      # the stereo camera on the top limb's tip, looking along +X
+        for eye, y in (('left', STEREO_BASELINE / 2.0), ('right', -STEREO_BASELINE / 2.0)):
+            parts.append(f'<camera name="stereo_{eye}" pos="0 {_f(y)} {_f(h / 2.0 + rad)}" '
+                         'xyaxes="0 -1 0 0 0 1" fovy="60"/>')
+    parts.extend('</body>' for _ in range(n + 1))
+    return '\n'.join(parts)
+
+
+def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
+    """
+    Return the MJCF text of the robot (limb length ``limb_length``) in ``scene``.
+
+    The hub starts at the world origin raised by ``start_height`` (default: straight
+    lower limbs just touching the floor), limb 2 along +X.
+    """
+    tp = twin or TwinParams()
+    friction = tp.friction if scene is None or scene.friction is None else scene.friction
+    L, rad = limb_length, tp.limb_diameter / 2.0
+    if start_height is None:
+        lowest = float(np.min(limb_rotations()[:, 2, 2])) * L   # straight limb tips, z
+        start_height = -lowest + rad + 0.002
+    hub_mass = tp.total_mass - 4.0 * tp.limb_mass
+    world = f'friction="{_f(friction, 0.005, 0.0001)}" contype="2" conaffinity="1"'
+    boxes = []
+    for box in (scene.boxes if scene is not None else ()):
+        half = [s / 2.0 for s in box.size]
+        quat = (math.cos(box.yaw / 2.0), 0.0, 0.0, math.sin(box.yaw / 2.0))
+        boxes.append(f'<geom name="{box.name}" type="box" size="{_f(*half)}" '
+                     f'pos="{_f(*box.pos)}" quat="{_f(*quat)}" rgba="0.6 0.5 0.4 1" {world}/>')
+    limbs = '\n'.join(_limb(k, L, tp) for k in (1, 2, 3, 4))
+    actuated = [f'limb{k}_j{i}{axis}' for k in (1, 2, 3, 4)
+                for i in range(1, tp.segments + 1) for axis in 'xy']
+    actuators = '\n'.join(f'<position name="{j}" joint="{j}" kp="1" kv="{_f(tp.damping)}"/>'
+                          for j in actuated)
+    return f"""<mujoco model="tetrabot_twin">
+<compiler angle="radian" autolimits="true"/>
+<option timestep="{_f(tp.timestep)}" integrator="implicitfast" cone="elliptic"/>
+<visual><quality shadowsize="0" offsamples="0"/><global offwidth="640" offheight="480"/></visual>
+<default>
+  <joint armature="{_f(tp.armature)}" range="{_f(-tp.hinge_range, tp.hinge_range)}"/>
+  <geom friction="{_f(friction, 0.005, 0.0001)}" rgba="0.85 0.85 0.9 1"/>
+</default>
+<asset>
+  <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.35 0.4" rgb2="0.4 0.45 0.5"
+    width="256" height="256"/>
+  <material name="grid" texture="grid" texrepeat="10 10"/>
+</asset>
+<worldbody>
+<light pos="0 0 3" dir="0 0 -1" castshadow="false" directional="true"/>
+<geom name="floor" type="plane" size="20 20 0.1" material="grid" {world}/>
+{chr(10).join(boxes)}
+<body name="hub" pos="0 0 {_f(start_height)}">
+<freejoint name="hub"/>
+<geom name="hub" type="sphere" size="{_f(tp.hub_radius)}" mass="{_f(hub_mass)}"
+  contype="1" conaffinity="2" condim="3"/>
+<site name="imu" pos="0 0 0" size="0.01"/>
+{limbs}
+</body>
+</worldbody>
+<actuator>
+{actuators}
+</actuator>
+<sensor>
+<accelerometer name="imu_acc" site="imu"/>
+<gyro name="imu_gyro" site="imu"/>
+<framequat name="imu_quat" objtype="site" objname="imu"/>
+</sensor>
+</mujoco>
+"""
