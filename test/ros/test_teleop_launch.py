@@ -1,17 +1,24 @@
 """
 The teleop graph table (tetrabot_ros.tools.graph) and launch/teleop.launch.py built on it.
 
-The static checks read the launch file's argument table without importing ``launch``
-(not installed from PyPI); where launch_ros is importable the description is built.
+The static checks read the launch file's argument table without importing ``launch``.
+The others run ``ros2 launch`` for real on the colcon build (test/labpc.py): the
+nodes as processes, checked with ``ros2 node list``, ``ros2 topic hz``, ``ros2 param``
+and ``ros2 service``, stopped with SIGINT, the driver respawned after a backend loss.
 """
 
 import ast
 import importlib.metadata
 import importlib.util
+import json
 from pathlib import Path
+import statistics
+import uuid
 
+import labpc
 import pytest
 from tetrabot_ros.tools import graph
+from tetrabot_ros.tools.graph import processes
 import yaml
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -64,7 +71,7 @@ def test_teleop_config_has_a_section_per_teleop_node():
 
 
 def test_launch_description_builds():
-    pytest.importorskip('launch_ros')
+    labpc.ros2_path()
     from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
     from launch_ros.actions import Node
 
@@ -78,3 +85,138 @@ def test_launch_description_builds():
     subs = group.get_sub_entities()
     assert any(isinstance(e, Node) for e in subs)              # joy_node
     assert any(isinstance(e, OpaqueFunction) for e in subs)    # the graph's nodes
+
+
+NAMESPACE = 'robot1'
+#: The issue's launch cases: the console joystick, with and without depth, and CAN.
+DAQ = ('joy:=false', 'daq_joystick:=true', f'namespace:={NAMESPACE}')
+CASES = {
+    'mock': (DAQ, {'daq_joystick': True}),
+    'mock+depth': (DAQ + ('depth:=true',), {'daq_joystick': True, 'depth': True}),
+    'can': (DAQ + ('backend:=can', 'can.interface:=virtual', 'can.simulate_board:=true'),
+            {'daq_joystick': True}),
+}
+RATE_HZ, RATE_TOLERANCE = 100.0, 0.10    # pressure/command: the gait's rate_hz +- 10 %
+STOP_S = 5.0                             # Ctrl-C ends every process within this
+SAFE_STATE_LINE = 'shutdown: wrote the safe state'
+
+
+class Graph:
+    """The launched graph of one case and the checks every case shares."""
+
+    def __init__(self, children, env, tmp_path, arguments, switches, may_die=False):
+        self.env = env
+        self.tmp_path = tmp_path
+        self.launch = labpc.Launch(children, env, tmp_path / 'launch.log', *arguments)
+        self.expected = {f'/{NAMESPACE}/{exe}' for exe in graph.enabled(switches)}
+        # A node that died at start-up (unless a fault is injected) ends the wait at once.
+        died = (lambda: False) if may_die else (
+            lambda: 'process has died' in self.launch.output())
+        up = processes.wait_for(lambda: self.expected <= self.launch.nodes() or died(), 60)
+        up = up and not died()
+        assert up, f'nodes missing from ros2 node list:\n{self.launch.output()}'
+
+    def rates(self):
+        """Return ``ros2 topic hz``'s 200-message rates of pressure/command over 6 s."""
+        return labpc.topic_rate(self.env, f'/{NAMESPACE}/pressure/command',
+                                self.tmp_path / 'hz.log')
+
+    def interrupt(self):
+        """Ctrl-C: every process gone within STOP_S, the driver's safe state in the log."""
+        elapsed = self.launch.interrupt(STOP_S)
+        left = labpc.leftovers(self.env, daemon=False)
+        assert not left and elapsed <= STOP_S, f'after {elapsed:.1f} s still running: {left}'
+        assert self.launch.output().count(SAFE_STATE_LINE) >= 1, self.launch.output()
+
+
+@pytest.fixture
+def lab(tmp_path_factory, ros_env):
+    """Yield (environment, Children) for one launch; ros2's daemon stopped, nothing left."""
+    ws = labpc.workspace(tmp_path_factory)
+    env = labpc.lab_env(ws, ros_env)
+    try:
+        with processes.Children(timeout=STOP_S) as children:
+            yield env, children
+    finally:
+        labpc.stop_daemon(env)
+        left = processes.wait_for(lambda: not labpc.leftovers(env), 10)
+        assert left, f'left running: {labpc.leftovers(env)}'
+
+
+def _check_rate(rates):
+    assert rates, 'ros2 topic hz printed no rate'
+    low, high = RATE_HZ * (1 - RATE_TOLERANCE), RATE_HZ * (1 + RATE_TOLERANCE)
+    assert low <= statistics.median(rates) <= high, f'pressure/command at {rates} Hz'
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.parametrize('case', sorted(CASES))
+def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(case, lab, tmp_path):
+    env, children = lab
+    arguments, switches = CASES[case]
+    if case == 'can':   # a virtual bus of this test's own
+        arguments += (f'can.channel:=launch-{uuid.uuid4().hex[:8]}',)
+    g = Graph(children, env, tmp_path, arguments, switches)
+    if case == 'can':
+        assert 'backend can' in g.launch.output()
+    rates = g.rates()
+    print(f'{case}: pressure/command {rates} Hz')
+    _check_rate(rates)
+    g.interrupt()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_param_set_shows_on_orientation_and_remap_next_succeeds(lab, tmp_path, ros_node):
+    from rclpy import qos
+    from std_msgs.msg import String
+
+    env, children = lab
+    g = Graph(children, env, tmp_path, CASES['mock'][0], CASES['mock'][1])
+    seen = []
+    latched = qos.QoSProfile(depth=1, reliability=qos.ReliabilityPolicy.RELIABLE,
+                             durability=qos.DurabilityPolicy.TRANSIENT_LOCAL)
+    ros_node.create_subscription(String, f'/{NAMESPACE}/orientation',
+                                 lambda m: seen.append(json.loads(m.data)), latched)
+
+    proc = labpc.ros2(env, 'param', 'set', f'/{NAMESPACE}/gait_generator', 'top_limb', '4')
+    assert proc.returncode == 0 and 'successful' in proc.stdout, proc.stdout + proc.stderr
+    assert ros_node.spin_until(lambda: seen and seen[-1]['top_limb'] == 4, 20), seen
+
+    before = len(seen)
+    proc = labpc.ros2(env, 'service', 'call', f'/{NAMESPACE}/remap_next',
+                      'std_srvs/srv/Trigger')
+    assert proc.returncode == 0 and 'success=True' in proc.stdout, proc.stdout + proc.stderr
+    assert ros_node.spin_until(lambda: len(seen) > before, 20), seen
+    g.interrupt()
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_backend_loss_gets_the_driver_respawned_and_commands_flow_again(
+        lab, tmp_path, ros_node):
+    from rclpy import qos
+    from std_msgs.msg import Float64MultiArray
+
+    env, children = lab
+    # 300 good writes (2 s at 100 Hz commands + 50 Hz re-writes), then LinkLost.
+    arguments = CASES['mock'][0] + ('mock.fault:=link_lost', 'mock.fault_after:=300')
+    g = Graph(children, env, tmp_path, arguments, CASES['mock'][1], may_die=True)
+    measured = []
+    reliable = qos.QoSProfile(depth=10, reliability=qos.ReliabilityPolicy.RELIABLE)
+    ros_node.create_subscription(Float64MultiArray, f'/{NAMESPACE}/pressure/measured',
+                                 lambda m: measured.append(m), reliable)
+
+    def respawned():
+        ros_node.spin_until(lambda: False, 0.1)
+        return len(g.launch.started().get('pressure_driver', ())) >= 2
+
+    assert processes.wait_for(respawned, 30), g.launch.output()
+    out = g.launch.output()
+    assert 'backend lost' in out and 'safe state written' in out, out
+    assert 'process has died' in out and 'exit code 1' in out, out
+    count = len(measured)
+    assert ros_node.spin_until(lambda: len(measured) >= count + 20, 10), \
+        f'no pressure/measured from the respawned driver:\n{g.launch.output()}'
+    g.interrupt()

@@ -27,31 +27,13 @@ from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image
 
-from .lifecycle import ConfigError, declare_params, run_node
+from .lifecycle import ConfigError, run_node
+from .parameters import declare_parameters, STEREO_CAMERA
+from ..model.params import default_config_path
 from ..vision.camera_info import load_calibration, resolve_url
 from ..vision.frames import (CHANNELS, image_array, image_fields, LEFT_HALVES,
                              split_side_by_side)
 from ..vision.stereo_model import StereoModel
-
-PARAMS = {
-    'device': ('0', 'OpenCV camera: index (0) or path (/dev/video2); a regular file is read '
-                    'like a camera, paced at fps'),
-    'video_file': ('', 'side-by-side video file to replay instead of a camera'),
-    'input_topic': ('', 'side-by-side sensor_msgs/Image topic to split instead'),
-    'width': (640, 'side-by-side frame width asked of the camera, px', (2, 8192)),
-    'height': (240, 'frame height asked of the camera, px', (1, 8192)),
-    'fps': (60.0, 'frame rate asked of the camera; replay rate of files, Hz', (0.1, 1000.0)),
-    'fourcc': ('MJPG', 'pixel format asked of the camera (MJPG: 60 fps over USB 2; empty: the '
-                       "driver's default)"),
-    'left_half': ('first', "half of the frame that is the left eye: 'first' or 'second'"),
-    'left_calibration': ('', 'left camera calibration file (path, file:// or package:// URL)'),
-    'right_calibration': ('', 'right camera calibration file (path, file:// or package://)'),
-    'left_frame_id': ('stereo_left_optical_frame', 'frame_id of the left images'),
-    'right_frame_id': ('stereo_right_optical_frame', 'frame_id of the right images'),
-    'encoding': ('bgr8', "published encoding of camera and file frames: 'bgr8' or 'mono8'"),
-    'loop': (True, 'replay video_file again from the start at its end'),
-    'reopen_period': (1.0, 'seconds between attempts to reopen a lost camera', (0.01, 60.0)),
-}
 
 
 def find_calibration(url):
@@ -59,7 +41,9 @@ def find_calibration(url):
     path = resolve_url(url)
     if path.is_absolute() or path.exists():
         return str(path)
-    for folder in (Path(sys.prefix) / 'share' / 'tetrabot_ros' / 'config',
+    # The config/ of the model file: the ament index's share/ first (a colcon install).
+    for folder in (default_config_path().parent,
+                   Path(sys.prefix) / 'share' / 'tetrabot_ros' / 'config',
                    Path(__file__).resolve().parents[2] / 'config'):
         if (folder / path).is_file():
             return str(folder / path)
@@ -93,7 +77,7 @@ class StereoCameraNode(Node):
 
     def __init__(self):
         super().__init__('stereo_camera')
-        p = declare_params(self, PARAMS)
+        p = declare_parameters(self, STEREO_CAMERA)
         self.p = p
         if p['left_half'] not in LEFT_HALVES:
             raise ConfigError(f"stereo_camera: left_half must be 'first' or 'second', "
