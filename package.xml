@@ -40,6 +40,9 @@
   <exec_depend>python3-mcap-pip</exec_depend>
   <exec_depend>python3-mcap-ros2-support-pip</exec_depend>
   <exec_depend>python3-nidaqmx-pip</exec_depend>
+  <!-- operator_console's web server (README, "Operator console"). -->
+  <exec_depend>python3-aiohttp</exec_depend>
+  <exec_depend>python3-mujoco-pip</exec_depend>
 
   <test_depend>ament_flake8</test_depend>
   <test_depend>ament_pep257</test_depend>
@@ -55,6 +58,8 @@
   <test_depend>python3-rosdep</test_depend>
   <!-- An independent reader of our bags (test_bag_core, test_bag_ros, test_regression). -->
   <test_depend>python3-rosbags-pip</test_depend>
+  <!-- test/ros/test_operator_console.py: a real Chromium (chromium, chromium-driver). -->
+  <test_depend>python3-selenium</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -26,7 +26,7 @@ from std_msgs.msg import Float64MultiArray
 from tetrabot_ros.hardware.mock import read_record
 from tetrabot_ros.ros.messages import pressure_msg
 from tetrabot_ros.tools.domains import domain_for_run, loopback_env
-from tetrabot_ros.tools.processes import Children, executable, run_main
+from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 
 SAFE = 0.5e5
 STEP = 0.25

@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 
 from tetrabot_ros.tools.domains import domain_for_run, loopback_env
-from tetrabot_ros.tools.processes import Children, executable, run_main
+from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 from tetrabot_ros.vision import synthetic
 from tetrabot_ros.vision.calibration import rectify_pair
 from tetrabot_ros.vision.camera_info import write_calibration

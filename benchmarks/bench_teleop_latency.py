@@ -35,7 +35,7 @@ from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Float64MultiArray
 from tetrabot_ros.tools.domains import domain_for_run, loopback_env
-from tetrabot_ros.tools.processes import Children, executable, run_main
+from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)

@@ -3,7 +3,9 @@ Teleop graph: joystick, joystick_mapper, gait_generator, pressure driver, marker
 
 ros2 launch tetrabot_ros teleop.launch.py [namespace:=robot1] [use_sim_time:=false]
     [joy:=true] [daq_joystick:=false] [driver:=true] [backend:=mock] [markers:=true]
-    [depth:=false] [teleop_config:=teleop.yaml]
+    [depth:=false] [console:=false] [teleop_config:=teleop.yaml]
+    [mock.fault:=link_lost mock.fault_after:=N]
+    [can.interface:=virtual can.channel:=NAME can.simulate_board:=true]
 
 The nodes and their parameter files come from tetrabot_ros.tools.graph, the same table
 ``tetrabot demo`` uses: every node loads config/tetrabot.yaml (the model) and then
@@ -19,6 +21,7 @@ from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node, PushRosNamespace, SetParameter
 from tetrabot_ros.tools import graph
+import yaml
 
 PACKAGE = 'tetrabot_ros'
 
@@ -33,9 +36,20 @@ ARGUMENTS = (
     ('backend', 'mock', 'pressure_driver backend: mock, nidaqmx or can'),
     ('markers', 'true', 'start robot_markers (RViz: config/tetrabot.rviz)'),
     ('depth', 'false', 'start stereo_camera and stereo_depth'),
+    ('console', 'false', 'start operator_console, the browser console (README)'),
     ('teleop_config', 'teleop.yaml',
      'params file of joystick_mapper and gait_generator (a name in config/ or a path)'),
+    # pressure_driver backend options; empty: config/driver.yaml's value.
+    ('mock.fault', '', 'fault injection: write_error, stuck or link_lost'),
+    ('mock.fault_after', '', 'good writes before the fault'),
+    ('can.interface', '', 'python-can interface, e.g. virtual'),
+    ('can.channel', '', 'python-can channel, e.g. can0'),
+    ('can.simulate_board', '', 'true: a simulated regulator board in the driver (virtual bus)'),
 )
+
+#: The launch arguments passed to pressure_driver as parameters of the same name.
+DRIVER_OPTIONS = ('mock.fault', 'mock.fault_after', 'can.interface', 'can.channel',
+                  'can.simulate_board')
 
 
 def _is_true(context, name):
@@ -52,7 +66,11 @@ def _tetrabot_nodes(context):
             executable, config_dir, LaunchConfiguration('teleop_config').perform(context),
             daq_joystick=switches['daq_joystick'])
         if executable == 'pressure_driver':
-            params.append({'backend': LaunchConfiguration('backend').perform(context)})
+            given = {name: LaunchConfiguration(name).perform(context)
+                     for name in ('backend',) + DRIVER_OPTIONS}
+            # Typed as `-p name:=value` types them (YAML): true, 300, virtual.
+            params.append({name: yaml.safe_load(value) for name, value in given.items()
+                           if value != ''})
         extra = ({'respawn': True, 'respawn_delay': graph.RESPAWN[executable]}
                  if executable in graph.RESPAWN else {})
         nodes.append(Node(package=PACKAGE, executable=executable, name=executable,

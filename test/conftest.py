@@ -6,10 +6,15 @@ import signal
 import time
 
 import pytest
-from tetrabot_ros.tools import domains, processes
+from tetrabot_ros.tools import domains
+from tetrabot_ros.tools.graph import processes
+from tetrabot_ros.tools.graph.processes import wait_for  # noqa: F401 (tests import it)
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / 'config'
+DATA = ROOT / 'test' / 'data'
+#: Fixtures that put a test on DDS: a test that uses one must carry the ``ros`` marker.
+ROS_FIXTURES = frozenset({'ros_env', 'start_node', 'ros_node'})
 
 
 def pytest_configure(config):
@@ -19,6 +24,16 @@ def pytest_configure(config):
             import rclpy  # noqa: F401
         except ImportError as err:  # pragma: no cover - environment problem
             raise pytest.UsageError(f'TETRABOT_REQUIRE_ROS=1 but rclpy does not import: {err}')
+
+
+def pytest_collection_modifyitems(config, items):
+    """Refuse a test that uses a DDS fixture without the ``ros`` marker (pytest.ini)."""
+    unmarked = [item.nodeid for item in items
+                if ROS_FIXTURES & set(getattr(item, 'fixturenames', ()))
+                and item.get_closest_marker('ros') is None]
+    if unmarked:
+        raise pytest.UsageError('tests on DDS without @pytest.mark.ros (see pytest.ini):\n  '
+                                + '\n  '.join(unmarked))
 
 
 def executable(name):
@@ -113,14 +128,4 @@ def spin_until(executor, condition, timeout=10.0):
         if condition():
             return True
         executor.spin_once(timeout_sec=0.02)
-    return bool(condition())
-
-
-def wait_for(condition, timeout=20.0):
-    """Return whether ``condition()`` came true before ``timeout`` s passed (no ROS)."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(0.02)
     return bool(condition())

@@ -29,7 +29,10 @@ ALLOWED = {
     'vision': {'model', 'interfaces', 'vision'},
     'bag': {'bag', 'install_hint'},
     'install_hint': set(),
-    'ros': {'model', 'core', 'interfaces', 'hardware', 'vision', 'bag', 'ros', 'install_hint'},
+    'signals': set(),
+    'sim': {'model', 'interfaces', 'hardware', 'sim', 'install_hint'},
+    'ros': {'model', 'core', 'interfaces', 'hardware', 'vision', 'bag', 'sim', 'ros',
+            'install_hint', 'signals'},
     'tools': None,   # the top: anything
     '__init__': set(),
 }

@@ -54,6 +54,7 @@ def _ament_config_run_serially(tmp_path):
 
 @pytest.mark.flake8
 @pytest.mark.linter
+@pytest.mark.slow   # the whole tree
 def test_flake8(monkeypatch, capsys, tmp_path):
     config = _ament_config_run_serially(tmp_path)
     monkeypatch.chdir(ROOT)  # ament_flake8 skips dot and underscore folders of the cwd

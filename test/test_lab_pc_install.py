@@ -128,6 +128,7 @@ def _own_keys():
     return sorted(yaml.safe_load(OWN_SOURCE.read_text()))
 
 
+@pytest.mark.slow
 def test_every_key_in_package_xml_resolves_for_noble_jazzy(lab_pc):
     keys = _package_keys(lab_pc)
     assert lab_pc.unresolved(keys) == [], \
@@ -135,6 +136,7 @@ def test_every_key_in_package_xml_resolves_for_noble_jazzy(lab_pc):
         'rosdep/tetrabot_ros.yaml or use a key rosdistro has)'
 
 
+@pytest.mark.slow
 def test_rosdep_install_succeeds_and_takes_what_rosdistro_lacks_from_our_source(
         simulated_install):
     installs = simulated_install.split()
@@ -143,6 +145,7 @@ def test_rosdep_install_succeeds_and_takes_what_rosdistro_lacks_from_our_source(
         assert package in installs, simulated_install
 
 
+@pytest.mark.slow
 def test_own_source_only_adds_keys_rosdistro_lacks(rosdistro_only):
     """A key rosdistro has would be shadowed by it (its source comes first): dead weight."""
     own = _own_keys()
@@ -153,6 +156,7 @@ def test_own_source_only_adds_keys_rosdistro_lacks(rosdistro_only):
     assert not unused, f'keys in rosdep/tetrabot_ros.yaml that package.xml does not use: {unused}'
 
 
+@pytest.mark.slow
 def test_rosdep_check_fails_without_our_source_on_one_of_our_keys(rosdep_tool):
     """``../shared/lab-pc/rosdep-check`` (rosdistro's sources only) stops on a key of ours."""
     proc = subprocess.run([str(LAB_PC / 'rosdep-check'), str(ROOT), sys.executable],
@@ -311,6 +315,7 @@ def _inline_commands(section):
                    if re.match(r'(sudo |\S+=\S+ )*(\S*/)?(pip|python|rosdep)', span))
 
 
+@pytest.mark.slow
 def test_no_readme_lab_pc_install_step_needs_pip_into_the_system_python(rosdep_pips):
     assert rosdep_pips, 'rosdep installs nothing with pip? (the check below would be empty)'
     section = _lab_pc_section()
@@ -321,6 +326,7 @@ def test_no_readme_lab_pc_install_step_needs_pip_into_the_system_python(rosdep_p
                            rosdep_pips, python) == []
 
 
+@pytest.mark.slow   # runs pip in a fresh externally managed Python
 def test_the_pip_install_user_the_issue_reported_is_refused():
     """The check above fails on the README as issue 15 found it, and on the usual escapes."""
     python = _externally_managed_python()
@@ -342,6 +348,7 @@ def test_the_pip_install_user_the_issue_reported_is_refused():
                            [['-U', 'mcap']], python) == []
 
 
+@pytest.mark.slow
 def test_node_executables_are_found_in_a_colcon_install(tmp_path):
     """On a lab PC the console scripts are in install/<pkg>/lib/tetrabot_ros, not on PATH."""
     prefix = tmp_path / 'install' / 'tetrabot_ros'
@@ -353,7 +360,7 @@ def test_node_executables_are_found_in_a_colcon_install(tmp_path):
     if not python.is_file() or python.parent == Path(sys.executable).parent:
         pytest.skip('no interpreter here without our console scripts beside it')
     code = ('import sys; sys.path.insert(0, sys.argv[1]); '
-            'from tetrabot_ros.tools.processes import executable; '
+            'from tetrabot_ros.tools.graph.processes import executable; '
             'print(executable("pressure_driver"))')
     env = dict(os.environ, AMENT_PREFIX_PATH=f'{tmp_path}/other{os.pathsep}{prefix}',
                PATH='/usr/bin:/bin')

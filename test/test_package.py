@@ -208,6 +208,7 @@ def test_manifest_is_valid_format_3():
     assert manifest_problems(ROOT) == []
 
 
+@pytest.mark.slow
 def test_colcon_identifies_an_ament_python_package(workspace):
     assert _package_types(workspace.root) == {PACKAGE: 'ros.ament_python'}
     # What ros.ament_python adds over plain Python: the prefix goes on AMENT_PREFIX_PATH,
@@ -229,6 +230,7 @@ def test_a_manifest_catkin_pkg_rejects_makes_a_plain_python_package(tmp_path):
     assert _package_types(tmp_path) == {PACKAGE: 'python'}
 
 
+@pytest.mark.slow
 def test_colcon_build_logs_no_warning(workspace):
     """Colcon warns, and carries on, on a manifest it cannot parse or a marker not installed."""
     logged = re.findall(r'^\[[0-9.]+s\] (?:WARNING|ERROR):.*$',
@@ -236,6 +238,7 @@ def test_colcon_build_logs_no_warning(workspace):
     assert not logged, '\n'.join(logged)
 
 
+@pytest.mark.slow
 def test_install_has_ament_index_marker_manifest_config_and_launch(workspace):
     share = workspace.prefix / 'share'
     assert (share / 'ament_index' / 'resource_index' / 'packages' / PACKAGE).is_file()
@@ -256,6 +259,7 @@ def test_install_has_ament_index_marker_manifest_config_and_launch(workspace):
     assert not differing, f'installed copies differ from the source: {differing}'
 
 
+@pytest.mark.slow
 def test_installed_metadata_agrees_with_package_xml(workspace):
     from catkin_pkg.package import parse_package
 
@@ -266,6 +270,8 @@ def test_installed_metadata_agrees_with_package_xml(workspace):
     assert metadata['Maintainer-email'] in {m.email for m in manifest.maintainers}
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_ros2_run_finds_the_package_in_the_install(workspace, ros_env):
     """``ros2 run`` looks the prefix up in the ament index, then runs lib/<package>/<name>."""
     _require('ament_index_python')
@@ -283,6 +289,8 @@ def test_ros2_run_finds_the_package_in_the_install(workspace, ros_env):
     assert Path(module).is_relative_to(workspace.prefix), 'imported from outside the install'
 
 
+@pytest.mark.ros
+@pytest.mark.slow
 def test_every_console_script_is_in_lib_and_answers_help(workspace, ros_env):
     scripts = sorted(ep.name for ep in workspace.installed_distribution().entry_points
                      if ep.group == 'console_scripts')

@@ -18,6 +18,7 @@ LINTED = ('tetrabot_ros', 'test', 'benchmarks', 'launch', 'setup.py')
 
 @pytest.mark.linter
 @pytest.mark.pep257
+@pytest.mark.slow   # the whole tree
 def test_pep257(monkeypatch, capsys, caplog):
     caplog.set_level(logging.WARNING, logger='pydocstyle.utils')  # no line per file
     monkeypatch.chdir(ROOT)

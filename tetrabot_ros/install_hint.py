@@ -23,9 +23,21 @@ def externally_managed():
     return os.path.isfile(os.path.join(stdlib, 'EXTERNALLY-MANAGED'))
 
 
-def install_line(extra, rosdep_key):
-    """Return the command that installs ``tetrabot_ros[extra]`` (rosdep key ``rosdep_key``)."""
+def rosdep_line(rosdep_keys):
+    """Return the rosdep command that installs ``rosdep_keys`` (package.xml's keys)."""
+    keys = list(rosdep_keys)
+    named = f'rosdep key{"s" if len(keys) > 1 else ""} {", ".join(keys)}'
+    return (f'`{ROSDEP_INSTALL}` in the colcon workspace ({named}; '
+            f'README, "On a ROS 2 Jazzy lab PC (apt)")')
+
+
+def install_line(extra, *rosdep_keys):
+    """
+    Return the command that installs ``tetrabot_ros[extra]`` for this interpreter.
+
+    ``rosdep_keys``: the package.xml keys of what the extra installs, named where pip
+    is refused. Every "not installed" message of the package ends with this line.
+    """
     if externally_managed():
-        return (f'`{ROSDEP_INSTALL}` in the colcon workspace (rosdep key {rosdep_key}; '
-                f'README, "On a ROS 2 Jazzy lab PC (apt)")')
+        return rosdep_line(rosdep_keys)
     return f'`{sys.executable} -m pip install "tetrabot_ros[{extra}]"`'

@@ -442,7 +442,7 @@ def test_record_into_an_unwritable_place_says_so(tmp_path):
 
 
 def test_bag_commands_without_the_bag_extra_say_how_to_install(tmp_path):
-    from tetrabot_ros.bag import INSTALL
+    from tetrabot_ros.bag import install_command
 
     write_sample_bag(tmp_path / 'bag', n=2)
     cases = [
@@ -458,7 +458,7 @@ def test_bag_commands_without_the_bag_extra_say_how_to_install(tmp_path):
     for block, args, missing in cases:
         status, err = tetrabot(*args, block=block)
         assert status == 1 and err.count('\n') == 1, (block, args, err)
-        assert f': error: {missing} not installed' in err and INSTALL in err, err
+        assert f': error: {missing} not installed' in err and install_command() in err, err
     assert not (tmp_path / 'rec').exists() and not (tmp_path / 'off').exists()
     # The rest of the package does not need it.
     everything = ['mcap', 'mcap_ros2', 'zstandard', 'lz4']

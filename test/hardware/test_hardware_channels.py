@@ -4,9 +4,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tetrabot_ros.hardware.channels import (channel_index, channel_map_from_dict, channel_name,
-                                            ChannelConfigError, ChannelMap, load_channel_map,
-                                            Scaling)
+from tetrabot_ros.hardware.channels import (channel_map_from_dict, ChannelConfigError, ChannelMap,
+                                            load_channel_map, Scaling)
+from tetrabot_ros.model.topology import channel_index, channel_name
 import yaml
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'

@@ -38,6 +38,7 @@ def _assert_fatal_with_install_line(proc):
     assert '-m pip install "tetrabot_ros[daq]"' in fatal[0], fatal[0]
 
 
+@pytest.mark.ros   # node processes that stop at start-up: quick
 @pytest.mark.parametrize('name, param', [('pressure_driver', 'backend:=nidaqmx'),
                                          ('daq_joystick', 'source:=nidaqmx')])
 def test_ni_without_nidaqmx_stops_at_start_with_the_install_line(start_node, no_nidaqmx_env,
@@ -45,6 +46,7 @@ def test_ni_without_nidaqmx_stops_at_start_with_the_install_line(start_node, no_
     _assert_fatal_with_install_line(start_node(name, '-p', param, env=no_nidaqmx_env))
 
 
+@pytest.mark.ros
 def test_the_rest_works_without_nidaqmx(start_node, ros_node, no_nidaqmx_env):
     from sensor_msgs.msg import Joy
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from tetrabot_ros.model import kinematics as k
-from tetrabot_ros.model.gait import Gait, GaitCommand, Mode, steady_max_step_bar, targets
+from tetrabot_ros.model.gait import circular_trajectory, Gait, GaitCommand, Mode, targets
 from tetrabot_ros.model.joystick import command_from_params
 from tetrabot_ros.model.params import load_params
 from tetrabot_ros.model.pressure import pressure_from_lengths
@@ -95,11 +95,48 @@ def test_cog_shift_above_threshold_leans_body_toward_travel():
 
 
 def test_default_step_bound_admits_the_fastest_steady_gait():
-    assert steady_max_step_bar(P) < P.max_step_bar
+    # a muscle's length swings with amplitude r phi; at 2 pi / tau per tick its pressure
+    # moves at most gain r phi 2 pi / tau per tick: 0.072 bar at rho_max (README)
+    phi = k.phi_from_radius(P.rho_max, P.limb_length)
+    bound = (P.pressure_gain_bar_per_m * P.muscle_radius * phi * 2.0 * math.pi /
+             P.gait_period_ticks)
+    assert bound == pytest.approx(0.072, abs=5e-4)
+    assert bound < P.max_step_bar
     gait = Gait(P)
     out = np.array([gait.evaluate(GaitCommand(Mode.FORWARD, P.rho_max, P.rho_max), t).pressures
                     for t in np.arange(TICKS + 1) * P.tick])
-    assert np.abs(np.diff(out, axis=0)).max() <= steady_max_step_bar(P) + 1e-9
+    assert np.abs(np.diff(out, axis=0)).max() <= bound + 1e-9
+
+
+def test_circular_trajectory_is_eq_12():
+    rho, tau = 0.1, 2.0
+    x, y = circular_trajectory(rho, 0.0, tau)
+    assert (x, y) == (-rho, 0.0)                      # x = -rho cos(0), y = rho sin(0)
+    x, y = circular_trajectory(rho, tau / 4, tau, beta=math.pi / 2)
+    assert (x, y) == pytest.approx((rho, 0.0), abs=1e-15)
+    x, y = circular_trajectory(rho, tau / 4, tau, s=-1.0)
+    assert (x, y) == pytest.approx((0.0, rho), abs=1e-15)
+    x, y = circular_trajectory(rho, 0.3, tau, s=-1.0, beta=0.0)
+    assert x == pytest.approx(rho * math.cos(2 * math.pi * 0.3 / tau))  # s = -1 flips x
+    still = [circular_trajectory(rho, t, tau, beta=math.pi, spin=0.0) for t in (0.0, 0.7)]
+    assert still[0] == still[1] == pytest.approx((rho, 0.0), abs=1e-15)
+    xs, ys = circular_trajectory(np.array([0.0, rho]), 0.0, tau, np.array([1.0, -1.0]))
+    assert np.array_equal(xs, [-0.0, rho]) and np.array_equal(ys, [0.0, 0.0])
+
+
+def test_gait_targets_are_eq_12_through_the_ik():
+    gait = Gait(P)
+    command = GaitCommand(Mode.FORWARD, 0.08, 0.06)
+    o = k.orientations()[0]
+    for t in np.arange(0, TICKS, 7) * P.tick:
+        out = gait.evaluate(command, t)
+        for role, (rho, (s, beta, spin)) in enumerate(targets(command, P)[2:], start=2):
+            x, y = circular_trajectory(rho, t, P.period, s, beta, spin)
+            theta, phi = k.limb_ik(x, y, P.limb_length)
+            limb = o.limb_of_role[role] - 1
+            assert out.theta[limb] == pytest.approx(k.wrap_angle(theta - o.psi[role]),
+                                                    abs=1e-12)
+            assert out.phi[limb] == pytest.approx(phi, abs=1e-12)
 
 
 sigma = st.floats(-0.12, 0.12)

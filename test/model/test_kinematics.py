@@ -45,6 +45,15 @@ def test_fk_of_ik_hits_the_target(x, y):
     assert np.hypot(tip[0] - x, tip[1] - y) < 1e-9
 
 
+def test_eq_8a_is_one_function_that_limb_ik_uses():
+    x = np.array([1.0, 0.0, -1.0, 0.0, 0.03])
+    y = np.array([0.0, 1.0, 0.0, -1.0, -0.04])
+    theta = k.bending_direction(x, y)
+    assert np.array_equal(theta, np.arctan2(y, x))
+    assert np.array_equal(k.limb_ik(0.01 * x, 0.01 * y, L)[0], k.bending_direction(x, y))
+    assert k.bending_direction(0.0, 1.0) == math.pi / 2 and np.ndim(k.bending_direction(1, 1)) == 0
+
+
 def test_ik_solves_phi_to_1e_12_against_brentq():
     radii = np.linspace(1e-4, 0.9 * k.G_MAX * L, 200)
     phi = k.phi_from_radius(radii, L)

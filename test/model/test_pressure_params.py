@@ -4,7 +4,8 @@ from conftest import CONFIG
 import numpy as np
 import pytest
 from tetrabot_ros.model.params import load_params, ModelParams, names, ParamError, read_mapping
-from tetrabot_ros.model.pressure import lengths_from_pressure, pressure_from_lengths, PressureMap
+from tetrabot_ros.model.pressure import (lengths_from_pressure, limit_pressure,
+                                         pressure_from_lengths, PressureMap, unlimited_pressure)
 import yaml
 
 
@@ -14,6 +15,14 @@ def test_pressure_map_and_limits():
     assert np.array_equal(pressure_from_lengths([-0.01, 0.05]), [0.0, 3.0])
     assert pressure_from_lengths(0.01, gain=100, offset=0.2, p_max=1.0) == 1.0
     assert lengths_from_pressure(1.3) == pytest.approx(0.01)
+
+
+def test_pressure_map_is_one_equation_and_one_limit():
+    l = np.array([-0.01, 0.0, 0.01, 0.05])  # noqa: E741
+    assert np.allclose(unlimited_pressure(l), [-0.3, 0.5, 1.3, 4.5])
+    assert np.array_equal(limit_pressure(unlimited_pressure(l)), pressure_from_lengths(l))
+    assert np.array_equal(PressureMap(load_params())(l), pressure_from_lengths(l))
+    assert np.array_equal(limit_pressure(np.array([-1.0, 2.0, 5.0]), 0.5, 2.5), [0.5, 2.0, 2.5])
 
 
 def test_pressure_map_counts_saturations():
@@ -94,7 +103,7 @@ def test_node_sections_are_the_nodes_and_the_model_section_is_required(tmp_path)
 
 def test_the_file_is_typed_as_the_nodes_read_it(tmp_path):
     # YAML 1.1 reads 1e-2 as a string; rcl (and so every node) as the double 0.01.
-    text = (CONFIG / 'tetrabot.yaml').read_text().replace('tick: 0.01 ', 'tick: 1e-2 ')
+    text = (CONFIG / 'tetrabot.yaml').read_text().replace('tick: 0.01', 'tick: 1e-2')
     assert 'tick: 1e-2' in text
     path = tmp_path / 'exp.yaml'
     path.write_text(text)

@@ -30,6 +30,7 @@ JointState = pytest.importorskip('sensor_msgs.msg').JointState
 String = pytest.importorskip('std_msgs.msg').String
 Int32 = pytest.importorskip('std_msgs.msg').Int32
 
+pytestmark = pytest.mark.ros   # rclpy messages; all but the first start `tetrabot` over DDS
 TS = get_typestore(Stores.ROS2_JAZZY)
 T0 = 1_714_557_600_000_000_000
 
@@ -63,6 +64,7 @@ def wait_matched(node, publishers, timeout=20.0):
                            timeout), 'the other process never subscribed'
 
 
+@pytest.mark.slow
 def test_record_all_topics_until_sigint_loses_nothing(ros_env, ros_node, start_node, tmp_path):
     out = tmp_path / 'rec'
     rec = start_node('tetrabot', args=['record', '-o', str(out), '--polling-interval', '50'])
@@ -78,7 +80,7 @@ def test_record_all_topics_until_sigint_loses_nothing(ros_env, ros_node, start_n
         joints.publish(state)
         sent['/bag_test/chatter'].append(f'tetrabot {k}')
         sent['/bag_test/joints'].append((k, ['limb1'], [0.01 * k]))
-        time.sleep(0.01)
+        time.sleep(0.01)   # the stimulus: 100 Hz traffic, not a wait for anything
     after = time.time_ns()
     rec.signal(signal.SIGINT)  # at once: the last messages may still be on their way
     assert rec.wait(timeout=20) == 0, rec.output()
@@ -118,6 +120,7 @@ def test_record_all_topics_until_sigint_loses_nothing(ros_env, ros_node, start_n
         endpoint.topic_type_hash)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
                          ids=['SIGINT', 'SIGTERM', 'SIGHUP'])
 def test_record_ends_at_the_signal_and_closes_the_bag(ros_env, ros_node, start_node, tmp_path,
@@ -144,7 +147,7 @@ def test_record_ends_at_the_signal_and_closes_the_bag(ros_env, ros_node, start_n
                 next_at[0] += 0.05
             time.sleep(0.002)
 
-    publish_until(lambda: False, time.monotonic() + 2.0)
+    publish_until(lambda: False, time.monotonic() + 2.0)   # the stimulus: 2 s of traffic
     signal_ns, signalled = time.time_ns(), time.monotonic()
     rec.signal(sig)
     publish_until(lambda: rec.proc.poll() is not None, signalled + 20.0)
@@ -169,6 +172,7 @@ def test_record_ends_at_the_signal_and_closes_the_bag(ros_env, ros_node, start_n
     assert len(expected) >= 30
 
 
+@pytest.mark.slow
 def test_record_named_topic_only(ros_env, ros_node, start_node, tmp_path):
     out = tmp_path / 'named'
     rec = start_node('tetrabot', args=['record', '-o', str(out), 'bag_test/wanted',
@@ -187,6 +191,7 @@ def test_record_named_topic_only(ros_env, ros_node, start_node, tmp_path):
     assert other.get_subscription_count() == 0
 
 
+@pytest.mark.slow
 def test_killed_recorder_keeps_what_it_flushed(ros_env, ros_node, start_node, tmp_path):
     out = tmp_path / 'killed'
     rec = start_node('tetrabot', args=['record', '-o', str(out), '/bag_test/power',
@@ -195,7 +200,7 @@ def test_killed_recorder_keeps_what_it_flushed(ros_env, ros_node, start_node, tm
     wait_matched(ros_node, [pub])
     for k in range(20):
         pub.publish(Int32(data=k))
-        time.sleep(0.01)
+        time.sleep(0.01)   # the stimulus: 100 Hz traffic across flushes
     expected = [serialize_message(Int32(data=k)) for k in range(20)]
     # The open recording is readable: wait until every message has been flushed to it.
     assert ros_node.spin_until(lambda: [m.data for m in open_bag(out)] == expected, 20), \
@@ -263,10 +268,23 @@ def start_replay(ros_node, start_node, bag, extra, subscriptions):
     assert ros_node.spin_until(
         lambda: all(s.get_publisher_count() > 0 for s in subscriptions), 20), proc.output()
     # The player matches a subscriber it sees in its graph before publishing to it; give
-    # its graph time to list ours (discovery is not symmetric).
+    # its graph time to list ours (discovery is not symmetric). Not a condition yet: the
+    # player's graph cannot be seen from here (it neither spins nor says when it matched).
     ros_node.spin_until(lambda: False, 1.0)
     proc.signal(signal.SIGUSR1)
     return proc
+
+
+def drained(*received):
+    """Return a condition that is true once a spin took no new message (queues empty)."""
+    seen = -1
+
+    def condition():
+        nonlocal seen
+        count = sum(map(len, received))
+        done, seen = count == seen, count
+        return done
+    return condition
 
 
 def run_replay(ros_node, start_node, bag, extra, topic='/bag_dst/chatter', clock=False,
@@ -283,11 +301,13 @@ def run_replay(ros_node, start_node, bag, extra, topic='/bag_dst/chatter', clock
         subs.append(ros_node.create_subscription(Clock, '/clock', clocks.append, best_effort))
     proc = start_replay(ros_node, start_node, bag, extra, subs)
     assert ros_node.spin_until(lambda: proc.proc.poll() is not None, timeout), proc.output()
-    ros_node.spin_until(lambda: False, 0.3)
+    # The player exits once its reliable subscribers acknowledged: take what is queued.
+    assert ros_node.spin_until(drained(got, counts, clocks), 10.0)
     assert proc.wait() == 0, proc.output()
     return got, counts, clocks, proc.output()
 
 
+@pytest.mark.slow
 def test_replay_bytes_order_timing_remap_topics_clock(ros_env, ros_node, start_node, tmp_path):
     bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
     got, counts, clocks, output = run_replay(
@@ -308,6 +328,7 @@ def test_replay_bytes_order_timing_remap_topics_clock(ros_env, ros_node, start_n
     assert 'no_such_msgs' not in output  # not asked for, so not even loaded
 
 
+@pytest.mark.slow
 def test_replay_rate_offset_and_unknown_type(ros_env, ros_node, start_node, tmp_path):
     bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
     offset = (times[3] - T0) / 1e9 - 0.01  # start just before the 4th message
@@ -322,6 +343,7 @@ def test_replay_rate_offset_and_unknown_type(ros_env, ros_node, start_node, tmp_
     assert 'skipping /bag_src/odd' in output and 'no_such_msgs/msg/Thing' in output
 
 
+@pytest.mark.slow
 def test_replay_of_a_truncated_bag_plays_what_is_intact(ros_env, ros_node, start_node, tmp_path):
     broken, times, payloads, size = write_replay_bag(tmp_path / 'src', cut=True)
     got, _, _, output = run_replay(ros_node, start_node, broken,
@@ -331,6 +353,7 @@ def test_replay_of_a_truncated_bag_plays_what_is_intact(ros_env, ros_node, start
     assert 'Published 10 messages' in output  # 5 chatter + 5 count; /bag_src/odd skipped
 
 
+@pytest.mark.slow
 def test_replay_loops_until_stopped(ros_env, ros_node, start_node, tmp_path):
     bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
     got = []
@@ -344,6 +367,7 @@ def test_replay_loops_until_stopped(ros_env, ros_node, start_node, tmp_path):
     assert same_payloads(got[:2 * len(payloads)], payloads * 2)
 
 
+@pytest.mark.slow
 def test_replay_start_paused_resumes_on_space(ros_env, ros_node, tmp_path):
     import pty
     import subprocess
@@ -364,7 +388,7 @@ def test_replay_start_paused_resumes_on_space(ros_env, ros_node, tmp_path):
     os.close(slave)
     try:
         assert ros_node.spin_until(lambda: sub.get_publisher_count() > 0, 20), log.read_text()
-        ros_node.spin_until(lambda: False, 1.0)
+        ros_node.spin_until(lambda: False, 1.0)   # a window in which nothing may come
         assert got == [] and proc.poll() is None  # paused: nothing comes
         os.write(master, b' ')
         assert ros_node.spin_until(lambda: len(got) == len(payloads), 20), (log.read_text(), got)

@@ -8,10 +8,12 @@ import pytest
 
 rclpy = pytest.importorskip('rclpy')
 from sensor_msgs.msg import Joy  # noqa: E402
+pytestmark = pytest.mark.ros   # node processes over DDS; all but start-up errors slow
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 
 
+@pytest.mark.slow
 def test_joy_from_a_sample_file(start_node, ros_node, tmp_path):
     path = tmp_path / 'joy.csv'
     path.write_text('t,vx,vy,switch\n0.0,4.0,2.0,1\n60.0,4.0,2.0,1\n')
@@ -25,6 +27,7 @@ def test_joy_from_a_sample_file(start_node, ros_node, tmp_path):
     assert msg.header.frame_id == 'joystick'
 
 
+@pytest.mark.slow
 def test_pattern_source(start_node, ros_node):
     proc = start_node('daq_joystick', '--params-file', str(CONFIG / 'daq_joystick.yaml'),
                       '-p', 'mock.pattern:=forward')
@@ -60,6 +63,7 @@ def trimpot_status(arrays, axis):
     return [s for a in arrays for s in a.status if s.name == f'daq_joystick: {axis} trimpot']
 
 
+@pytest.mark.slow
 def test_a_nan_voltage_is_refused_warned_and_reported(start_node, ros_node, tmp_path):
     """A broken x wire (NaN volts): no Joy for it, throttled warning, /diagnostics ERROR."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
@@ -96,11 +100,12 @@ def test_a_nan_voltage_is_refused_warned_and_reported(start_node, ros_node, tmp_
     assert 'x trimpot nan V is outside' in proc.output()
 
 
+@pytest.mark.slow
 def test_a_broken_wire_stops_the_robot_through_the_mappers_joy_timeout(
         start_node, ros_node, tmp_path):
     """With the stick forward, x goes NaN for good: the mapper commands stop once."""
     from sensor_msgs.msg import JointState
-    from tetrabot_ros.core.teleop import MODES
+    from tetrabot_ros.interfaces import MODES
     from tetrabot_ros.model.gait import Mode
     path = tmp_path / 'broken.csv'
     path.write_text('t,vx,vy,switch\n0.0,3.0,5.0,0\n5.0,nan,5.0,0\n600.0,nan,5.0,0\n')

@@ -21,6 +21,7 @@ qos = pytest.importorskip('rclpy.qos')
 std_msgs = pytest.importorskip('std_msgs.msg')
 std_srvs = pytest.importorskip('std_srvs.srv')
 messages = pytest.importorskip('tetrabot_ros.ros.messages')
+pytestmark = pytest.mark.ros   # node processes over DDS; all but start-up errors slow
 DiagnosticStatus = diagnostic_msgs.DiagnosticStatus
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -113,6 +114,7 @@ def assert_slew_limited(rec, rate_pa_per_s):
     assert (steps <= allowed[:, None]).all(), f'max step {steps.max()} Pa'
 
 
+@pytest.mark.slow
 def test_measured_follows_commands_through_the_lag_model(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path, slew_rate_bar_per_s=10.0)
     probe = Probe(ros_node, proc)
@@ -132,6 +134,7 @@ def test_measured_follows_commands_through_the_lag_model(start_node, ros_node, t
     assert probe.status.hardware_id == 'mock'
 
 
+@pytest.mark.slow
 def test_bad_commands_are_refused_logged_and_not_written(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path)
     probe = Probe(ros_node, proc)
@@ -154,6 +157,7 @@ def test_bad_commands_are_refused_logged_and_not_written(start_node, ros_node, t
         assert reason in log
 
 
+@pytest.mark.slow
 def test_a_refusal_log_shows_enough_digits(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path)
     probe = Probe(ros_node, proc)
@@ -164,6 +168,7 @@ def test_a_refusal_log_shows_enough_digits(start_node, ros_node, tmp_path):
     assert (read_record(record).pa == SAFE).all()      # never written: still the safe state
 
 
+@pytest.mark.slow
 def test_stale_commands_ramp_to_safe_with_error_until_fresh(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path, command_timeout=0.3,
                                 slew_rate_bar_per_s=5.0)
@@ -183,6 +188,7 @@ def test_stale_commands_ramp_to_safe_with_error_until_fresh(start_node, ros_node
     assert probe.spin_until(lambda: probe.status.level == OK)
 
 
+@pytest.mark.slow
 def test_estop_latches_safe_until_explicit_reset(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path)
     probe = Probe(ros_node, proc)
@@ -208,10 +214,13 @@ def test_estop_latches_safe_until_explicit_reset(start_node, ros_node, tmp_path)
     assert not probe.hold(high, lambda: last_row(record) != [SAFE] * 12, timeout=0.5)
 
 
-@pytest.mark.parametrize('sig, executor', [(signal.SIGINT, 'events'), (signal.SIGTERM, 'single')],
-                         ids=['INT-events', 'TERM-single'])
+@pytest.mark.slow
+@pytest.mark.parametrize('sig, executor', [(signal.SIGINT, 'events'), (signal.SIGTERM, 'single'),
+                                           (signal.SIGHUP, 'events')],
+                         ids=['INT-events', 'TERM-single', 'HUP-events'])
 def test_signal_writes_the_safe_state_before_exit(start_node, ros_node, tmp_path, sig,
                                                   executor):
+    """SIGINT, SIGTERM and SIGHUP (a closed terminal) stop the driver: the safe state first."""
     proc, record = start_driver(start_node, tmp_path, command_timeout=5.0, executor=executor)
     probe = Probe(ros_node, proc)
     high = [2.5e5] * 12
@@ -225,6 +234,7 @@ def test_signal_writes_the_safe_state_before_exit(start_node, ros_node, tmp_path
     assert 'shutdown: wrote the safe state' in proc.output()
 
 
+@pytest.mark.slow
 def test_backend_loss_writes_the_safe_state_and_exits(start_node, ros_node, tmp_path):
     # 150 writes at rate_hz 50: 3 s, time for discovery and the climb to 2 bar first
     proc, record = start_driver(start_node, tmp_path, **{'mock.fault': 'link_lost',
@@ -243,6 +253,7 @@ def test_backend_loss_writes_the_safe_state_and_exits(start_node, ros_node, tmp_
     assert probe.value('link') == 'lost' and probe.value('state') == 'fault'
 
 
+@pytest.mark.slow
 def test_write_errors_are_counted_and_survived(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path, **{'mock.fault': 'write_error',
                                                          'mock.fault_after': 20,
@@ -255,6 +266,7 @@ def test_write_errors_are_counted_and_survived(start_node, ros_node, tmp_path):
     assert probe.value('link') == 'ok'
 
 
+@pytest.mark.slow
 def test_stuck_regulator_is_reported(start_node, ros_node, tmp_path):
     proc, _ = start_driver(start_node, tmp_path, tracking_timeout=0.3,
                            **{'mock.fault': 'stuck', 'mock.stuck_channel': 4,
@@ -270,6 +282,7 @@ def test_stuck_regulator_is_reported(start_node, ros_node, tmp_path):
     assert proc.output().count('not following the setpoint') < 5   # throttled
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize('executor', ['events', 'single'])
 def test_commands_dropped_by_a_full_queue_are_counted(start_node, ros_node, tmp_path,
                                                       executor):
@@ -303,6 +316,7 @@ def test_commands_dropped_by_a_full_queue_are_counted(start_node, ros_node, tmp_
     assert 'commands dropped so far: the command queue (command_depth 10)' in proc.output()
 
 
+@pytest.mark.slow
 def test_can_backend_with_simulated_board(start_node, ros_node, tmp_path):
     proc, _ = start_driver(start_node, tmp_path, backend='can',
                            **{'can.interface': 'virtual', 'can.channel': 'driver-test',
@@ -321,6 +335,7 @@ commands = st.one_of(
     st.lists(floats, max_size=20))
 
 
+@pytest.mark.slow
 def test_fuzzed_commands_never_reach_the_backend_out_of_limits(start_node, ros_node,
                                                                tmp_path):
     proc, record = start_driver(start_node, tmp_path, slew_rate_bar_per_s=50.0)

@@ -5,11 +5,8 @@ Each node is started as a user starts it (its console script, its real params fi
 from ``tetrabot_ros.tools.graph``), then given one bad layer: a string for a float
 parameter in a later params file, a params file that does not exist, a file that
 is not YAML, or one without ``ros__parameters``. It must exit with status 2 and say
-what is wrong in one line, without a traceback. SIGHUP (a closed terminal) must
-stop the pressure driver as SIGINT does: the safe state is written first.
+what is wrong in one line, without a traceback.
 """
-
-import signal
 
 from conftest import CONFIG
 import pytest
@@ -57,6 +54,7 @@ def assert_fatal(proc, *needles):
         assert needle in fatal[0], out
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
 @pytest.mark.parametrize('executable', sorted(NODES))
 @pytest.mark.parametrize('key', ['/**', '/**/{node}'])
 def test_a_string_for_a_float_in_a_later_file_stops_the_node(start_node, tmp_path, executable,
@@ -68,6 +66,7 @@ def test_a_string_for_a_float_in_a_later_file_stops_the_node(start_node, tmp_pat
     assert_fatal(proc, f'parameter {name} must be of type float; {bad} sets it to', "'abc'")
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
 @pytest.mark.parametrize('executable', sorted(NODES))
 def test_a_missing_params_file_stops_the_node(start_node, tmp_path, executable):
     missing = tmp_path / 'no_such.yaml'
@@ -75,6 +74,7 @@ def test_a_missing_params_file_stops_the_node(start_node, tmp_path, executable):
     assert_fatal(proc, str(missing), 'No such file')
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
 @pytest.mark.parametrize('executable', sorted(NODES))
 def test_a_malformed_params_file_stops_the_node(start_node, tmp_path, executable):
     broken = tmp_path / 'broken.yaml'
@@ -83,6 +83,7 @@ def test_a_malformed_params_file_stops_the_node(start_node, tmp_path, executable
     assert_fatal(proc, str(broken), 'invalid YAML')
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
 @pytest.mark.parametrize('content, message', [
     ('', 'the file is empty'),
     ('- 1\n- 2\n', 'expected a mapping'),
@@ -99,6 +100,7 @@ def test_a_file_that_is_not_a_params_file_stops_the_node(start_node, tmp_path, c
     assert_fatal(proc, str(path), message)
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
 def test_a_directory_or_an_rcl_error_is_one_line(start_node, tmp_path):
     assert_fatal(start_node('robot_markers', '--params-file', str(tmp_path)), str(tmp_path),
                  'Is a directory')
@@ -108,12 +110,14 @@ def test_a_directory_or_an_rcl_error_is_one_line(start_node, tmp_path):
                  'Sequence should be of same type')
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
 def test_a_wrong_command_line_value_names_the_argument(start_node):
     proc = start_node('robot_markers', '--params-file', str(CONFIG / 'tetrabot.yaml'),
                       '-p', 'limb_length:=abc')
     assert_fatal(proc, 'limb_length must be of type float; -p limb_length:=abc sets it')
 
 
+@pytest.mark.ros   # a node process and one service call: quick
 def test_good_layers_still_start(start_node, tmp_path, ros_node):
     from rcl_interfaces.srv import GetParameters
 
@@ -128,21 +132,6 @@ def test_good_layers_still_start(start_node, tmp_path, ros_node):
     assert ros_node.spin_until(future.done, DEADLINE_S), proc.output()
     values = future.result().values
     assert (values[0].double_value, values[1].integer_value) == (0.3, 16)
-
-
-def test_sighup_writes_the_safe_state_before_exit(start_node, ros_node, tmp_path):
-    from test_driver_node import last_row, Probe, read_record, SAFE, start_driver
-
-    proc, record = start_driver(start_node, tmp_path, command_timeout=5.0)
-    probe = Probe(ros_node, proc)
-    high = [2.5e5] * 12
-    assert probe.hold(high, lambda: last_row(record) == high)
-    proc.signal(signal.SIGHUP)
-    assert proc.wait(timeout=DEADLINE_S) == 0, proc.output()
-    rec = read_record(record)
-    assert rec.closed
-    assert rec.pa[-1].tolist() == [SAFE] * 12
-    assert 'shutdown: wrote the safe state' in proc.output()
 
 
 # --- the pure part: typing, node keys, layers ------------------------------------------

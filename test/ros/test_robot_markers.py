@@ -6,6 +6,7 @@ import pytest
 from tetrabot_ros.model.kinematics import robot_centrelines
 
 pytest.importorskip('rclpy')
+pytestmark = [pytest.mark.ros, pytest.mark.slow]   # node processes over DDS
 
 
 def test_markers_follow_limb_states(start_node, ros_node):

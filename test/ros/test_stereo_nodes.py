@@ -3,7 +3,9 @@
 import json
 import math
 from pathlib import Path
+import shutil
 
+from conftest import DATA
 import numpy as np
 import pytest
 
@@ -14,6 +16,7 @@ from rclpy.qos import (DurabilityPolicy, qos_profile_sensor_data, QoSProfile,  #
 from tetrabot_ros.vision import synthetic  # noqa: E402
 from tetrabot_ros.vision.frames import image_array, image_fields  # noqa: E402
 
+pytestmark = pytest.mark.ros
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 NEAR_BOX = 0.55  # m, fills the centre of synthetic.box_scene()
 
@@ -67,6 +70,7 @@ def float_image(msg):
     return np.frombuffer(msg.data, np.float32).reshape(msg.height, msg.width)
 
 
+@pytest.mark.slow
 def test_video_in_disparity_depth_preview_and_range_out(rig, start_node, ros_node):
     params = ('--params-file', str(CONFIG / 'stereo.yaml'))
     camera = start_node('stereo_camera', *params, *camera_args(rig))
@@ -129,6 +133,7 @@ def call_set_parameters(node, target, atomically=False, **values):
     return [result.result] if atomically else result.results
 
 
+@pytest.mark.slow
 def test_matcher_parameters_are_checked_and_applied_at_runtime(rig, start_node, ros_node):
     start_node('stereo_camera', *camera_args(rig))
     start_node('stereo_depth')
@@ -151,6 +156,7 @@ def test_matcher_parameters_are_checked_and_applied_at_runtime(rig, start_node, 
     assert latest.valid_window.x_offset == 47 + 7 and latest.max_disparity == 47.0
 
 
+@pytest.mark.slow
 def test_depth_follows_the_front_limbs_camera(rig, start_node, ros_node):
     from std_msgs.msg import String
     for limb in (1, 2):
@@ -181,6 +187,7 @@ def test_depth_follows_the_front_limbs_camera(rig, start_node, ros_node):
     assert ros_node.spin_until(frame_is('limb2_left'), 10.0)
 
 
+@pytest.mark.slow
 def test_topic_input_is_split_and_mismatched_frames_are_dropped(rig, start_node, ros_node):
     from sensor_msgs.msg import CameraInfo, Image
     camera = start_node('stereo_camera', '-p', 'input_topic:=sbs', '-p',
@@ -208,6 +215,7 @@ def test_topic_input_is_split_and_mismatched_frames_are_dropped(rig, start_node,
     assert info.p[3] == pytest.approx(rig['calibration'][1].tx)
 
 
+@pytest.mark.slow
 def test_a_camera_that_stops_delivering_is_reopened(rig, start_node, ros_node):
     from sensor_msgs.msg import Image
     camera = start_node('stereo_camera', '-p', f'device:={rig["short"]}', '-p',
@@ -254,6 +262,7 @@ class PairSender:
             pub.publish(msg)
 
 
+@pytest.mark.slow
 def test_depth_drops_pairs_that_do_not_match_their_camera_info(rig, start_node, ros_node):
     node = start_node('stereo_depth')
     rec = outputs(ros_node)
@@ -270,6 +279,7 @@ def test_depth_drops_pairs_that_do_not_match_their_camera_info(rig, start_node, 
     assert np.nanmedian(centre) == pytest.approx(NEAR_BOX, rel=0.03)
 
 
+@pytest.mark.slow
 def test_depth_drops_pairs_whose_camera_info_is_nan_or_has_no_focal_length(
         rig, start_node, ros_node):
     """A right P[0, 0] of 0 crashed stereo_depth (ZeroDivisionError); NaN is dropped too."""
@@ -288,19 +298,19 @@ def test_depth_drops_pairs_whose_camera_info_is_nan_or_has_no_focal_length(
     assert np.nanmedian(centre) == pytest.approx(NEAR_BOX, rel=0.03)
 
 
+@pytest.mark.slow
 def test_a_missing_camera_is_not_fatal(start_node, ros_node, tmp_path):
-    from test_vision_core import ROS_LEFT, ROS_RIGHT  # as ROS's cameracalibrator writes
-    (tmp_path / 'left.yaml').write_text(ROS_LEFT)
-    (tmp_path / 'right.yaml').write_text(ROS_RIGHT)
+    for side in ('left', 'right'):   # as ROS's cameracalibrator writes them
+        shutil.copy(DATA / 'calibration' / f'{side}.yaml', tmp_path)
     camera = start_node('stereo_camera', '-p', 'device:=/dev/video_tetrabot_none', '-p',
                         f'left_calibration:=file://{tmp_path}/left.yaml', '-p',
                         f'right_calibration:={tmp_path}/right.yaml', '-p', 'reopen_period:=0.2')
     assert ros_node.spin_until(lambda: 'not available' in camera.output(), 15.0)
-    ros_node.spin_until(lambda: False, 1.0)
+    ros_node.spin_until(lambda: False, 1.0)   # the stimulus: five retries must not stop it
     assert camera.proc.poll() is None, camera.output()
 
 
-@pytest.mark.parametrize('node, params, message', [
+@pytest.mark.parametrize('node, params, message', [   # quick: stops at start-up
     ('stereo_camera', (), 'left_calibration is not set'),
     ('stereo_camera', ('-p', 'left_calibration:=/nonexistent/left.yaml', '-p',
                        'right_calibration:=/nonexistent/right.yaml'), 'cannot read'),

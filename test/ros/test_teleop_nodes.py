@@ -12,6 +12,7 @@ import json
 import math
 import os
 from pathlib import Path
+import time
 
 import numpy as np
 import pytest
@@ -25,15 +26,17 @@ from rosgraph_msgs.msg import Clock  # noqa: E402
 from sensor_msgs.msg import Imu, JointState, Joy  # noqa: E402
 from std_msgs.msg import Bool, Float64MultiArray, String  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
-from tetrabot_ros.core.teleop import COMMAND_NAMES, MODES  # noqa: E402
+from tetrabot_ros.interfaces import COMMAND_NAMES, MODES  # noqa: E402
 from tetrabot_ros.model import kinematics as k  # noqa: E402
 from tetrabot_ros.model.gait import Gait, GaitCommand, Mode  # noqa: E402
 from tetrabot_ros.model.params import load_params  # noqa: E402
 from tetrabot_ros.model.pressure import lengths_from_pressure  # noqa: E402
+from tetrabot_ros.model.topology import ROLES  # noqa: E402
 from tetrabot_ros.ros.messages import pressures_from_msg  # noqa: E402
 import yaml  # noqa: E402
 
 Twist, TwistStamped = geometry_msgs.Twist, geometry_msgs.TwistStamped
+pytestmark = [pytest.mark.ros, pytest.mark.slow]   # node processes over DDS
 
 CONFIG = Path(__file__).resolve().parents[2] / 'config'
 P = load_params(CONFIG / 'tetrabot.yaml')
@@ -138,7 +141,7 @@ class Probe:
             self.imu_pub.publish(msg)
 
     def spin(self, seconds):
-        """Spin for ``seconds`` (waiting, not judging time)."""
+        """Spin for ``seconds``: a window for a stimulus or for silence, not a wait."""
         self.node.spin_until(lambda: False, timeout=seconds)
 
     def until(self, condition, timeout=15.0, what='condition'):
@@ -163,14 +166,20 @@ class Probe:
         if len(states) < n:
             return False
         last = states[-n:]
-        rho = [[s['rho_' + r] for r in k.ROLES] for s in last]
+        rho = [[s['rho_' + r] for r in ROLES] for s in last]
         return (all(MODES[int(s['mode'])] is mode and not s['remapping'] for s in last)
                 and np.ptp(rho, axis=0).max() == 0.0)
+
+    def covers(self, start, seconds):
+        """Whether the limb_states since index ``start`` span ``seconds`` of their stamps."""
+        stamps = [s[0] for s in self.limbs[start:]]
+        return len(stamps) > 1 and max(stamps) - min(stamps) >= seconds
 
     def record_cycle(self, cycles=1.2):
         """Return (t, theta, phi) arrays of limb_states over ``cycles`` gait periods."""
         start = len(self.limbs)
-        self.spin(cycles * P.period)
+        self.until(lambda: self.covers(start, cycles * P.period), 15.0 + cycles * P.period,
+                   what=f'{cycles} periods of limb_states')
         return unpack(self.limbs[start:])
 
     def call(self, srv_type, name, request, timeout=10.0):
@@ -180,6 +189,13 @@ class Probe:
         self.until(future.done, timeout, what=f'answer of {name}')
         self.node.destroy_client(client)
         return future.result()
+
+    def call_until(self, srv_type, name, request, done, what, timeout=15.0):
+        """Call ``name`` again until ``done(response)``; return that response."""
+        deadline = time.monotonic() + timeout
+        while not done(response := self.call(srv_type, name, request)):
+            assert time.monotonic() < deadline, f'timed out waiting for {what}: {response}'
+        return response
 
     def set_params(self, node_name, **values):
         request = SetParameters.Request(parameters=[
@@ -291,10 +307,9 @@ def test_joy_sequence_drives_the_gait(start_node, ros_node, tmp_path, ns):
         assert probe.mode() is mode
     probe.joy = (joy_axes(0.0, 0.0), joy_buttons(ENABLE))
     probe.until(lambda: probe.steady(Mode.STOP) and not any(
-        probe.state()['rho_' + r] for r in k.ROLES), what='stop')
-    probe.spin(0.1)
-    assert np.allclose(probe.pressures[-1], P.pressure_offset_bar * 1e5)
-    assert not probe.limbs[-1][2].any()
+        probe.state()['rho_' + r] for r in ROLES), what='stop')
+    probe.until(lambda: np.allclose(probe.pressures[-1], P.pressure_offset_bar * 1e5) and
+                not probe.limbs[-1][2].any(), what='offset pressures and straight limbs')
 
     # forward: limbs 3 and 4 stroke backward at contact, mirrored; 1 leans, 2 stays straight
     t, theta, phi = records['forward']
@@ -386,7 +401,8 @@ def test_every_orientation_moves_the_robot_like_the_canonical_one(
             command.mode), what=f'orientation {index} steady')
         assert probe.state()['saturated'] == 0
         start_p, start_l = len(probe.pressures), len(probe.limbs)
-        probe.spin(1.1 * P.period)
+        probe.until(lambda: probe.covers(start_l, 1.1 * P.period), 15.0 + P.period,
+                    what='1.1 periods of limb_states')
         stamps, tips = stamped_pressure_tips(probe, start_p, start_l, orients[index])
         assert np.ptp(np.remainder(OMEGA * stamps, 2 * np.pi)) > 1.8 * np.pi   # a whole cycle
         expected = np.array([world_tips(out.theta, out.phi, orients[0]) for out in (
@@ -395,7 +411,7 @@ def test_every_orientation_moves_the_robot_like_the_canonical_one(
 
     check(spin, 0)
     check(crawl, 0)
-    rho = [probe.state()['rho_' + r] for r in k.ROLES]
+    rho = [probe.state()['rho_' + r] for r in ROLES]
     assert rho[0] > 0.0 and rho[1] == 0.0 and 0.0 < rho[2] < rho[3]  # body leans, 2 straight
     for index in range(1, 12):
         o = orients[index]
@@ -431,7 +447,7 @@ def test_stale_malformed_estop_and_cmd_vel(start_node, ros_node, tmp_path, ns):
     probe.joy = None
     mark = len(probe.commands)
     probe.until(lambda: len(probe.commands) > mark, what='the stale stop')
-    probe.spin(1.0)
+    probe.spin(1.0)   # a window for silence: no command after the one stop
     assert after_in_flight(probe.commands[mark:], Mode.FORWARD) == [Mode.STOP]
     probe.until(lambda: probe.steady(Mode.STOP) and not probe.state()['rho_left'],
                 what='stopped')
@@ -442,7 +458,9 @@ def test_stale_malformed_estop_and_cmd_vel(start_node, ros_node, tmp_path, ns):
     probe.until(lambda: probe.mode() is Mode.FORWARD, what='forward again')
     mark = len(probe.commands)
     probe.joy = (joy_axes(0.0, 1.0), joy_buttons())
-    probe.spin(1.0)
+    probe.until(lambda: after_in_flight(probe.commands[mark:], Mode.FORWARD),
+                what='the stop at release')
+    probe.spin(1.0)   # a window for silence: no command after the one stop
     assert after_in_flight(probe.commands[mark:], Mode.FORWARD) == [Mode.STOP]
     probe.until(lambda: probe.mode() is Mode.STOP, what='stopped by release')
 
@@ -450,10 +468,11 @@ def test_stale_malformed_estop_and_cmd_vel(start_node, ros_node, tmp_path, ns):
     mark = len(probe.commands)
     for axes in ([0.5], [float('nan'), 1.0]):
         probe.joy = (axes, joy_buttons(ENABLE))
-        probe.spin(1.0)
+        probe.spin(1.0)   # the stimulus: a second of it, longer than joy_timeout
     probe.joy = None
     # nothing but the stale stop: malformed messages do not keep the joystick alive
     assert [MODES[int(c['mode'])] for c in probe.commands[mark:]] in ([], [Mode.STOP])
+    probe.until(lambda: 'refused Joy' in mapper.output(), what='the refusal of Joy')
     warnings = mapper.output().count('refused Joy')
     assert 1 <= warnings <= 4, mapper.output()
     probe.joy = forward
@@ -478,10 +497,9 @@ def test_stale_malformed_estop_and_cmd_vel(start_node, ros_node, tmp_path, ns):
     for names, values in bad:
         probe.cmd_pub.publish(JointState(name=names, position=values))
     probe.twist = (float('nan'), 0.0)
-    probe.spin(0.5)
+    probe.until(lambda: 'refused gait/command' in generator.output() and
+                'refused cmd_vel' in generator.output(), what='the refusals')
     probe.twist = None
-    out = generator.output()
-    assert 'refused gait/command' in out and 'refused cmd_vel' in out, out
     mark = len(probe.states)
     probe.until(lambda: len(probe.states) > mark + 10, what='the generator still running')
     assert probe.mode() is Mode.STOP
@@ -499,9 +517,9 @@ def test_stale_malformed_estop_and_cmd_vel(start_node, ros_node, tmp_path, ns):
     assert [m.data for m in estops] == [True]
     probe.joy = (joy_axes(0.0, 1.0), joy_buttons())        # button up, stick still forward
     probe.twist = (0.05, 0.0)
-    probe.spin(1.0)
+    probe.until(lambda: 'e-stop held' in generator.output(), what='cmd_vel held by e-stop')
+    probe.spin(1.0)   # the stimulus: a second of cmd_vel, which must not drive
     assert probe.state()['estop'] == 1.0 and probe.mode() is Mode.STOP
-    assert 'e-stop held' in generator.output()
     probe.joy = (joy_axes(0.0, 0.0), joy_buttons())        # centred: released
     probe.until(lambda: probe.state()['estop'] == 0.0, what='e-stop released')
     probe.until(lambda: probe.mode() is Mode.FORWARD, what='cmd_vel (TwistStamped) forward')
@@ -518,18 +536,16 @@ def test_radius_beyond_rho_max_and_overflowing_cmd_vel_are_refused(
     generator = start_generator(start_node, tmp_path, ns)
     probe = Probe(ros_node, ns)
     wait_for_generator(probe)
-    probe.command = Command(Mode.FORWARD, 5.0, 0.05)
-    probe.spin(1.0)
-    probe.command = Command(Mode.FORWARD, -0.05, 0.05)
-    probe.spin(1.0)
-    probe.command = None
-    probe.twist = (1e308, 0.0)               # / cmd_vel_max_linear overflows to inf
-    probe.spin(1.0)
-    probe.twist = None
-    out = generator.output()
-    assert 'refused gait/command: rho_left 5 m beyond rho_max 0.12 m' in out, out
-    assert 'refused gait/command: GaitCommand.rho_left must be finite and >= 0' in out, out
-    assert 'refused cmd_vel: non-finite velocity' in out, out
+    for command, twist, refusal in (
+            (Command(Mode.FORWARD, 5.0, 0.05), None,
+             'refused gait/command: rho_left 5 m beyond rho_max 0.12 m'),
+            (Command(Mode.FORWARD, -0.05, 0.05), None,
+             'refused gait/command: GaitCommand.rho_left must be finite and >= 0'),
+            (None, (1e308, 0.0),             # / cmd_vel_max_linear overflows to inf
+             'refused cmd_vel: non-finite velocity')):
+        probe.command, probe.twist = command, twist
+        probe.until(lambda: refusal in generator.output(), what=refusal)
+    probe.command = probe.twist = None
     assert all(MODES[int(s['mode'])] is Mode.STOP and s['rho_left'] == 0.0
                for s in probe.states), 'a refused command moved the gait'
     probe.command = Command(Mode.FORWARD, P.rho_max, P.rho_max)   # the cap itself is fine
@@ -600,7 +616,7 @@ def toppled(roll, orientation):
 def test_imu_orientation_with_hysteresis_and_self_correction(
         start_node, ros_node, tmp_path, ns):
     """Self-correction follows the IMU; auto_orientation remaps after a lasting topple only."""
-    start_generator(start_node, tmp_path, ns, generator={
+    generator = start_generator(start_node, tmp_path, ns, generator={
         'cmd_vel_stamped': False, 'imu_hold': 0.3, 'self_correct_timeout': 20.0})
     probe = Probe(ros_node, ns, twist=Twist)
     wait_for_generator(probe)
@@ -613,28 +629,42 @@ def test_imu_orientation_with_hysteresis_and_self_correction(
     probe.twist = None
     probe.until(lambda: probe.mode() is Mode.STOP, what='stop after Twist')
 
+    # upright: asked until the IMU has arrived (a call before it starts a timed turn,
+    # which the next call, upright, ends)
     probe.imu = 9.81 * axes[0]
-    probe.spin(0.3)
-    response = probe.call(Trigger, probe.name('self_correct'), Trigger.Request())
-    assert response.success and response.message == 'already upright'
-    # toppled to the left: the correction turns right until the IMU says upright
+    response = probe.call_until(Trigger, probe.name('self_correct'), Trigger.Request(),
+                                lambda r: r.message == 'already upright', 'the IMU upright')
+    assert response.success
+    # toppled to the left: the correction turns right until the IMU says upright; asked
+    # until the filtered IMU leaves upright ('already upright' changes nothing)
     probe.imu = toppled(-1.0, orients[0])
-    probe.spin(0.3)
-    response = probe.call(Trigger, probe.name('self_correct'), Trigger.Request())
-    assert response.success and 'turn_right' in response.message, response.message
+    response = probe.call_until(Trigger, probe.name('self_correct'), Trigger.Request(),
+                                lambda r: r.message != 'already upright', 'the IMU toppled')
+    assert response.success and 'turn_right until upright' in response.message, \
+        response.message
     probe.until(lambda: probe.mode() is Mode.TURN_RIGHT and probe.state()['self_correcting'],
                 what='correction turning right')
-    probe.spin(0.5)
+    probe.spin(0.5)   # a window: the correction goes on while the IMU says toppled
     assert probe.state()['self_correcting'] == 1.0
     probe.imu = toppled(-0.1, orients[0])
     probe.until(lambda: probe.state()['self_correcting'] == 0.0, what='correction done')
     probe.until(lambda: probe.mode() is Mode.STOP, what='stop after correction')
-    # malformed IMU samples are refused
-    probe.imu = (float('nan'), 0.0, 9.8)
-    probe.spin(0.3)
+    # malformed IMU samples are refused with a warning and change nothing: the generator
+    # keeps stepping in its orientation, auto_orientation (on) does not act on them, and
+    # they do not reach the filter (a NaN would stay in it: no topple would remap below)
+    assert probe.set_params('gait_generator', auto_orientation=True)[0].successful
+    before = probe.orientations[-1]
+    for bad in ((float('nan'), 0.0, 9.8), (0.0, 0.0, 0.0), (1e308, 1e308, 0.0)):
+        refused = generator.output().count('refused imu')
+        probe.imu = bad
+        probe.until(lambda: generator.output().count('refused imu') > refused,
+                    what=f'the refusal of the IMU sample {bad}')
+    mark = len(probe.states)
+    probe.until(lambda: len(probe.states) > mark + 10, what='the generator after bad IMU')
+    assert probe.orientations[-1] == before and probe.mode() is Mode.STOP
+    assert not probe.state()['self_correcting'] and not probe.state()['remapping']
 
     # auto orientation: a lasting topple onto limb 3 makes limb 3 the body limb
-    assert probe.set_params('gait_generator', auto_orientation=True)[0].successful
     probe.imu = 9.81 * axes[2]
     probe.until(lambda: probe.orientations[-1]['top_limb'] == 3, what='auto remap to limb 3')
     # shaking on the edge between limbs 3 and 4 does not flap
@@ -644,7 +674,7 @@ def test_imu_orientation_with_hysteresis_and_self_correction(
     for i in range(75):
         probe.imu = 9.81 * (edge + 0.15 * (axes[2] - axes[3]) * math.sin(i) +
                             0.2 * rng.normal(size=3))
-        probe.spin(0.02)
+        probe.spin(0.02)   # the stimulus: one shaken sample a tick
     assert len(probe.orientations) == mark and probe.state()['requested_orientation'] == \
         probe.orientations[-1]['index']
     probe.imu = 9.81 * axes[3]
@@ -688,7 +718,7 @@ def test_sim_time_drives_the_timer_and_the_phase(start_node, ros_node, tmp_path,
     probe.command = Command(command.mode, command.rho_left, command.rho_right)
     probe.until(lambda: probe.steady(Mode.FORWARD), what='forward on sim time')
     start = len(probe.limbs)
-    probe.spin(1.0)
+    probe.until(lambda: len(probe.limbs) - start >= 50, what='50 limb_states on sim time')
     t, theta, phi = unpack(probe.limbs[start:])
     assert 1000.0 < t[0] and t[-1] < sim['t'] + 1e-6          # stamps are sim time
     assert np.median(np.diff(t)) == pytest.approx(0.01, abs=1e-3)   # 100 Hz of sim time

@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 from tetrabot_ros.hardware.mock import read_record
 from tetrabot_ros.model.pressure import PA_PER_BAR
-from tetrabot_ros.tools import processes
+from tetrabot_ros.tools.graph import processes
 
 pytest.importorskip('rclpy')
+pytestmark = [pytest.mark.ros, pytest.mark.slow]   # the demo's whole graph
 psutil = pytest.importorskip('psutil')
 linux = pytest.mark.skipif(not sys.platform.startswith('linux'), reason='reads /proc')
 

@@ -8,13 +8,16 @@ them for the README's figures (median and maximum).
 """
 
 import os
+import signal
 import subprocess
+import sys
 
-from conftest import executable
+from conftest import executable, wait_for
 import pytest
 from tetrabot_ros.tools import domains, faults
 
 pytest.importorskip('rclpy')
+pytestmark = [pytest.mark.ros, pytest.mark.slow]   # one graph for every case
 
 
 @pytest.fixture(scope='module')
@@ -56,3 +59,32 @@ def test_nothing_is_left_running_when_the_demo_ends(tmp_path):
                              text=True, timeout=120)
         assert res.returncode == 0, res.stdout + res.stderr
         assert faults.leftovers(tag) == []
+
+
+def _alive(pid):
+    """Return whether process ``pid`` runs (a zombie, dead but not reaped, does not)."""
+    try:
+        status = open(f'/proc/{pid}/status').read()
+    except OSError:
+        return False
+    return '\nState:\tZ' not in status
+
+
+@pytest.mark.skipif(not sys.platform.startswith('linux'), reason='PR_SET_PDEATHSIG')
+def test_a_graph_member_dies_with_the_process_that_started_it(tmp_path, ros_env):
+    code = ('import os, sys, time\n'
+            'from tetrabot_ros.tools import faults\n'
+            'g = faults.Graph(sys.argv[1], dict(os.environ))\n'
+            "print(g.start('robot_markers').pid, flush=True)\n"
+            'time.sleep(120)\n')
+    parent = subprocess.Popen([sys.executable, '-c', code, str(tmp_path)], env=ros_env,
+                              stdout=subprocess.PIPE, text=True)
+    member = int(parent.stdout.readline())
+    try:
+        assert wait_for(lambda: faults.catches(member, signal.SIGTERM), 30), 'it never ran'
+        parent.kill()   # no chance to stop its children: the parent-death signal must
+        parent.wait(10)
+        assert wait_for(lambda: not _alive(member), 20), 'the member outlived its starter'
+    finally:
+        if _alive(member):
+            os.kill(member, signal.SIGKILL)

@@ -8,8 +8,8 @@ import sys
 
 from conftest import wait_for
 import pytest
-from tetrabot_ros.tools import processes
-from tetrabot_ros.tools.processes import Children, executable, Interrupted, stop_processes
+from tetrabot_ros.tools.graph import processes
+from tetrabot_ros.tools.graph.processes import Children, executable, Interrupted, stop_processes
 
 linux = pytest.mark.skipif(not sys.platform.startswith('linux'), reason='PR_SET_PDEATHSIG')
 
@@ -115,7 +115,7 @@ def test_a_signal_while_stopping_is_held_until_every_child_is_stopped(tmp_path):
 def test_a_child_gets_the_parent_death_signal_when_its_parent_is_killed(tmp_path):
     argv, out = reporter(tmp_path, 'orphan')
     parent = subprocess.Popen([sys.executable, '-c', (
-        'import sys, time; from tetrabot_ros.tools import processes; '
+        'import sys, time; from tetrabot_ros.tools.graph import processes; '
         'print(processes.start(sys.argv[1:]).pid, flush=True); time.sleep(60)'), *argv],
         stdout=subprocess.PIPE, text=True)
     child = int(parent.stdout.readline())

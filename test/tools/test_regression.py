@@ -13,12 +13,12 @@ import dataclasses
 import json
 from pathlib import Path
 import subprocess
-import time
 
 from conftest import CONFIG, executable
 import numpy as np
 import pytest
 from tetrabot_ros.bag import open_bag, read_metadata_yaml
+from tetrabot_ros.interfaces import STATE_NAMES
 from tetrabot_ros.model.pressure import PA_PER_BAR
 from tetrabot_ros.tools import offline
 
@@ -71,6 +71,15 @@ def test_offline_run_is_deterministic(joys, config, outputs):
     assert offline.compare_outputs(offline.run_offline(joys, config), outputs) == []
 
 
+@pytest.mark.parametrize('change, why', [({'self_correct_direction': 'sideways'}, 'left or right'),
+                                         ({'front_limb': 1}, 'front_limb must differ')])
+def test_offline_refuses_the_generator_settings_the_node_refuses(joys, config, change, why):
+    """Offline is the node's generator core: it ran 'sideways' as 'right' when it had a copy."""
+    bad = dataclasses.replace(config, generator=dict(config.generator, **change))
+    with pytest.raises(ValueError, match=why):
+        offline.run_offline(joys[:10], bad)
+
+
 def test_expectation_shows_every_gait_and_the_remap(expected, config):
     segs = offline.segments(expected)
     assert [(s.mode.value, s.orientation) for s in segs] == SEGMENTS
@@ -82,7 +91,7 @@ def test_expectation_shows_every_gait_and_the_remap(expected, config):
     assert sorted(set(requested)) == [0.0, 1.0] and np.all(np.diff(requested) >= 0)
     k = int(np.argmax(requested == 1.0))
     assert expected.column('orientation')[k] == 1.0 == expected.column('orientation')[-1]
-    rho = expected.state[:, [offline.teleop.STATE_NAMES.index('rho_' + r)
+    rho = expected.state[:, [STATE_NAMES.index('rho_' + r)
                              for r in ('body', 'front', 'left', 'right')]]
     assert not rho[k - 1:k + 1].any() and not expected.column('remapping').any()
     assert [json.loads(text)['index'] for _, text in expected.orientations] == [0, 1]
@@ -230,10 +239,16 @@ def last_driver_status(bag):
     return {kv.key: kv.value for kv in statuses[-1].values}
 
 
-def test_live_nodes_replayed_match_offline(start_node, ros_env, tmp_path, expected, config):
+@pytest.mark.ros
+@pytest.mark.slow
+@pytest.mark.ros
+@pytest.mark.slow
+def test_live_nodes_replayed_match_offline(start_node, ros_env, ros_node, tmp_path, expected,
+                                           config):
     pytest.importorskip('rclpy')
+    from sensor_msgs.msg import JointState
     from tetrabot_ros.tools import graph
-    from tetrabot_ros.tools.demo import write_overrides
+    from tetrabot_ros.tools.graph.demo import write_overrides
 
     record_path = tmp_path / 'regulators.csv'
     overrides = tmp_path / 'overrides.yaml'
@@ -247,19 +262,25 @@ def test_live_nodes_replayed_match_offline(start_node, ros_env, tmp_path, expect
         for f in graph.params_files(exe, CONFIG, daq_joystick=True) + [str(overrides)]:
             ros_args += ['--params-file', f]
         nodes.append(start_node(exe, *ros_args))
-    deadline = time.monotonic() + 30.0
     for node, started in zip(nodes, ('safe', 'gait at', 'mapping')):
-        while started not in node.output():
-            assert time.monotonic() < deadline, node.output()
-            time.sleep(0.2)
-    time.sleep(2.0)          # discovery: the recorder subscribes to the new topics
+        assert ros_node.spin_until(lambda: started in node.output(), 30.0), node.output()
+    # discovery: the recorder has subscribed to every recorded topic
+    topics = [t if t.startswith('/') else f'{LIVE_NS}/{t}' for t in RECORDED]
+    assert ros_node.spin_until(lambda: all(
+        'tetrabot_recorder' in [i.node_name for i in ros_node.get_subscriptions_info_by_topic(t)]
+        for t in topics), 30.0), recorder.output()
+    states = []
+    ros_node.create_subscription(JointState, f'{LIVE_NS}/gait/state',
+                                 lambda m: states.append(dict(zip(m.name, m.position))), 10)
     replay = subprocess.run(
         [executable('tetrabot'), 'replay', str(DATA / 'demo_joy'), '--progress-bar', '0',
          '--delay', '2',
          '--disable-keyboard-controls', '--remap', f'{NAMESPACE}/joy:={LIVE_NS}/joy'],
         env=ros_env, capture_output=True, text=True, timeout=90)
     assert replay.returncode == 0, replay.stderr
-    time.sleep(1.5)          # joy goes stale: the gait ramps to stop
+    # joy goes stale: the gait ramps to stop (every radius zero)
+    assert ros_node.spin_until(lambda: states and not any(
+        v for name, v in states[-1].items() if name.startswith('rho_')), 30.0), states[-1:]
     for node in nodes:
         node.stop()
     recorder.stop()

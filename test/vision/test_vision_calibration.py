@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from tetrabot_ros.tools import cli
-from tetrabot_ros.tools.calibrate import calibrate_frames, camera_frames
+from tetrabot_ros.tools.commands.calibrate import calibrate_frames, camera_frames
 from tetrabot_ros.vision import synthetic
 from tetrabot_ros.vision.calibration import Board
 from tetrabot_ros.vision.camera_info import load_calibration

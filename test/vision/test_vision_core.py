@@ -3,6 +3,7 @@
 import json
 import math
 
+from conftest import DATA
 import cv2
 import numpy as np
 import pytest
@@ -18,35 +19,8 @@ from tetrabot_ros.vision.stereo_model import StereoModel
 from tetrabot_ros.vision.sync import ExactSync
 
 # As ROS's cameracalibrator writes them (numpy array2string layout, 5 and 8 decimals).
-ROS_LEFT = """image_width: 320
-image_height: 240
-camera_name: narrow_stereo/left
-camera_matrix:
-  rows: 3
-  cols: 3
-  data: [261.95431,   0.     , 161.97322,
-           0.     , 259.99457, 117.86602,
-           0.     ,   0.     ,   1.     ]
-distortion_model: plumb_bob
-distortion_coefficients:
-  rows: 1
-  cols: 5
-  data: [-0.120341, 0.034528, 0.000658, -0.000576, 0.000000]
-rectification_matrix:
-  rows: 3
-  cols: 3
-  data: [ 0.99995127,  0.00131122, -0.00991044,
-         -0.00132069,  0.99999887, -0.00094972,
-          0.00990918,  0.00096276,  0.99995044]
-projection_matrix:
-  rows: 3
-  cols: 4
-  data: [257.06152,   0.     , 162.59926,   0.     ,
-           0.     , 257.06152, 119.85022,   0.     ,
-           0.     ,   0.     ,   1.     ,   0.     ]
-"""
-ROS_RIGHT = (ROS_LEFT.replace('narrow_stereo/left', 'narrow_stereo/right')
-             .replace('162.59926,   0.     ,', '162.59926, -15.42337,'))
+ROS_LEFT = (DATA / 'calibration' / 'left.yaml').read_text()
+ROS_RIGHT = (DATA / 'calibration' / 'right.yaml').read_text()
 
 
 def nominal_pair(fx=260.0, baseline=0.06, size=(320, 240), cx_right=160.0):
@@ -296,8 +270,8 @@ def test_camera_follows_the_limb_playing_the_role():
     text = json.dumps({'index': 5, 'top_limb': 3, 'front_limb': 4, 'limb_of_role': [3, 4, 1, 2]})
     assert camera_for_orientation(text, limbs) == 'limb4/stereo'
     assert camera_for_orientation(text, limbs, 'left') == 'limb1/stereo'
-    assert limb_for_role(json.dumps({'front_limb': 2})) == 2
-    for bad in ('not json', json.dumps([1, 2]), json.dumps({'limb_of_role': [1, 9, 3, 4]})):
+    for bad in ('not json', json.dumps([1, 2]), json.dumps({'limb_of_role': [1, 9, 3, 4]}),
+                json.dumps({'front_limb': 2})):
         with pytest.raises(ValueError):
             limb_for_role(bad)
     with pytest.raises(ValueError, match='role'):

@@ -2,7 +2,7 @@
 MCAP bags as rosbag2 writes them: record, read (also broken files) and replay timing.
 
 Pure Python, no rclpy; needs the ``bag`` extra (mcap, zstandard, lz4). Names are
-loaded on first use, so importing ``tetrabot_ros.ros.bag_cli`` stays light::
+loaded on first use, so importing ``tetrabot_ros.bag`` stays light::
 
     from tetrabot_ros.bag import BagWriter, open_bag
 
@@ -17,6 +17,8 @@ loaded on first use, so importing ``tetrabot_ros.ros.bag_cli`` stays light::
 
 import importlib
 
+from ..install_hint import install_line
+
 _EXPORTS = {
     'BagWriter': 'writer', 'TopicInfo': 'writer', 'default_bag_name': 'writer',
     'open_bag': 'reader', 'BagReader': 'reader', 'BagMessage': 'reader',
@@ -29,12 +31,18 @@ _EXPORTS = {
     'adapt_request_to_offers': 'qos', 'adapt_offer_to_recorded_offers': 'qos',
     'read_metadata_yaml': 'metadata',
 }
-__all__ = sorted(_EXPORTS) + ['BagExtraMissing', 'require_extra']
+__all__ = sorted(_EXPORTS) + ['BagExtraMissing', 'install_command', 'require_extra']
 
-#: The ``bag`` extra: what to import for each part -> its pip name.
-EXTRA = {'mcap': ('mcap', 'mcap'), 'mcap_ros2': ('mcap_ros2', 'mcap-ros2-support'),
-         'zstandard': ('zstandard', 'zstandard'), 'lz4': ('lz4.frame', 'lz4')}
-INSTALL = 'pip install mcap mcap-ros2-support zstandard lz4'
+#: The ``bag`` extra: what to import for each part -> (module, pip name, rosdep key).
+EXTRA = {'mcap': ('mcap', 'mcap', 'python3-mcap-pip'),
+         'mcap_ros2': ('mcap_ros2', 'mcap-ros2-support', 'python3-mcap-ros2-support-pip'),
+         'zstandard': ('zstandard', 'zstandard', 'python3-zstandard'),
+         'lz4': ('lz4.frame', 'lz4', 'python3-lz4')}
+
+
+def install_command():
+    """Return the command that installs the ``bag`` extra here (pip, or rosdep on a lab PC)."""
+    return install_line('bag', *(key for _, _, key in EXTRA.values()))
 
 
 class BagExtraMissing(OSError):
@@ -50,15 +58,15 @@ def require_extra(*parts):
     """
     missing = []
     for part in parts or EXTRA:
-        module, pip_name = EXTRA[part]
+        module, pip_name, _ = EXTRA[part]
         try:
             importlib.import_module(module)
         except ImportError:
             missing.append(pip_name)
     if missing:
         raise BagExtraMissing(
-            f'{" and ".join(missing)} not installed, which bags need: {INSTALL} (in a '
-            "virtualenv; on a ROS 2 lab PC rosdep installs them, see the README's Install)")
+            f'{" and ".join(missing)} not installed, which bags need: install them with '
+            f'{install_command()}')
 
 
 def __getattr__(name):

@@ -151,3 +151,83 @@ def adapt_offer_to_recorded_offers(offers):
     result = dict(offers[0])
     result['history'], result['depth'] = 'keep_last', DEFAULT_DEPTH
     return result, False
+
+
+_OVERRIDE_KEYS = ('history', 'depth', 'reliability', 'durability', 'deadline', 'lifespan',
+                  'liveliness', 'liveliness_lease_duration', 'avoid_ros_namespace_conventions')
+
+
+def load_overrides(path):
+    """
+    Read a ``--qos-profile-overrides-path`` file: ``{topic: profile}`` as rosbag2 reads it.
+
+    The YAML maps topic names to profiles with the keys of a profile (policies by
+    their short names, ``depth``, durations as ``{sec, nsec}``); a key left out takes
+    rmw's default, and ``keep_last`` needs a ``depth`` (as rclpy's QoSProfile). An
+    error is a ValueError ``FILE:LINE: what to fix``.
+    """
+    try:
+        with open(path, encoding='utf-8') as stream:
+            root = yaml.compose(stream)
+    except OSError as err:
+        raise ValueError(f'{path}: cannot read the QoS overrides: {err.strerror or err}') \
+            from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, 'problem_mark', None)
+        line = f':{mark.line + 1}' if mark is not None else ''
+        raise ValueError(f'{path}{line}: not YAML: {getattr(err, "problem", err)}') from None
+
+    def fail(node, text):
+        raise ValueError(f'{path}:{node.start_mark.line + 1}: {text}')
+
+    def scalar(node):
+        if not isinstance(node, yaml.ScalarNode):
+            fail(node, 'expected a single value')
+        return yaml.safe_load(yaml.serialize(node))
+
+    if root is None:
+        return {}
+    if not isinstance(root, yaml.MappingNode):
+        fail(root, 'expected a mapping of topic names to QoS profiles')
+    overrides = {}
+    for key_node, profile_node in root.value:
+        topic = scalar(key_node)
+        if not isinstance(topic, str) or not topic:
+            fail(key_node, f'{topic!r} is not a topic name')
+        if not isinstance(profile_node, yaml.MappingNode):
+            fail(profile_node, f'the profile of {topic} must be a mapping of QoS policies')
+        profile = {}
+        for policy_node, value_node in profile_node.value:
+            policy = scalar(policy_node)
+            if policy not in _OVERRIDE_KEYS:
+                fail(policy_node, f'unexpected key {policy!r} for the QoS profile of {topic}; '
+                     f'expected {", ".join(_OVERRIDE_KEYS)}')
+            if policy in _DURATIONS:
+                if not isinstance(value_node, yaml.MappingNode):
+                    fail(value_node, f'{policy} must be a mapping {{sec: S, nsec: NS}}')
+                value = {scalar(k): scalar(v) for k, v in value_node.value}
+                if set(value) != {'sec', 'nsec'} or not all(
+                        isinstance(v, int) and not isinstance(v, bool) and v >= 0
+                        for v in value.values()):
+                    fail(value_node, f'{policy} must have exactly sec and nsec, both integers '
+                         f'>= 0, not {value!r}')
+            else:
+                value = scalar(value_node)
+                if policy == 'depth' and (not isinstance(value, int) or isinstance(value, bool)
+                                          or value < 0):
+                    fail(value_node, f'depth must be an integer >= 0, not {value!r}')
+                elif policy == 'avoid_ros_namespace_conventions' and not isinstance(value, bool):
+                    fail(value_node, f'{policy} must be true or false, not {value!r}')
+                elif policy in _POLICIES:
+                    if not isinstance(value, str):
+                        fail(value_node, f'{policy} must be a policy name, not {value!r}')
+                    try:
+                        value = _policy(policy, value)
+                    except ValueError as err:
+                        fail(value_node, str(err))
+            profile[policy] = value
+        if profile.get('history', 'keep_last') == 'keep_last' and 'depth' not in profile:
+            fail(profile_node, f'the profile of {topic} keeps the last messages (keep_last, '
+                 'the default history) but gives no depth')
+        overrides[topic] = normalize_profile(profile)
+    return overrides

@@ -16,11 +16,14 @@ time order within a chunk and across chunks whose start times do not go back
 (as every sequential writer produces).
 """
 
+from __future__ import annotations
+
 import heapq
 import io
+import os
 from pathlib import Path
 import struct
-from typing import NamedTuple
+from typing import Any, Dict, Iterable, Iterator, List, NamedTuple, Optional, Union
 import zlib
 
 from tetrabot_ros.bag import BagExtraMissing, require_extra
@@ -55,7 +58,7 @@ class BagProblem(NamedTuple):
     offset: int
     message: str
 
-    def __str__(self):
+    def __str__(self) -> str:
         """Return ``file: at byte N: what``."""
         return f'{self.path}: at byte {self.offset}: {self.message}'
 
@@ -120,11 +123,12 @@ class BagReader:
     to learn its topics.
     """
 
-    def __init__(self, path):
+    def __init__(self, path: Union[str, os.PathLike[str]]) -> None:
+        """Open the bag at ``path``; raise ValueError if it holds no MCAP file."""
         require_extra('mcap')
         self.path = Path(path)
-        self.problems = []
-        self.metadata = None
+        self.problems: List[BagProblem] = []
+        self.metadata: Optional[Dict[str, Any]] = None
         self.files = [f for f in self._resolve(self.path) if self._is_mcap(f)]
         if not self.files:
             raise ValueError(f'{self.path} is not a bag: '
@@ -233,7 +237,7 @@ class BagReader:
         return self._summaries
 
     @property
-    def topics(self):
+    def topics(self) -> Dict[str, TopicInfo]:
         """``{topic: TopicInfo}`` over all files, with message counts."""
         qos_from_yaml = topic_qos_from_info(self.metadata) if self.metadata else {}
         hashes = {}
@@ -241,7 +245,7 @@ class BagReader:
             meta = entry.get('topic_metadata') or {}
             if meta.get('name'):
                 hashes[meta['name']] = meta.get('type_description_hash') or ''
-        topics = {}
+        topics: Dict[str, TopicInfo] = {}
         for summary in self._summaries_of_files():
             if summary.info and not qos_from_yaml:
                 qos_from_yaml = topic_qos_from_info(summary.info)
@@ -276,25 +280,26 @@ class BagReader:
                          type_hash, definition, encoding)
 
     @property
-    def start_time_ns(self):
+    def start_time_ns(self) -> Optional[int]:
         """Earliest log time in the bag (None if it has no messages)."""
         starts = [s.start for s in self._summaries_of_files() if s.start is not None]
         return min(starts) if starts else None
 
     @property
-    def end_time_ns(self):
+    def end_time_ns(self) -> Optional[int]:
         """Latest log time in the bag (None if it has no messages)."""
         ends = [s.end for s in self._summaries_of_files() if s.end is not None]
         return max(ends) if ends else None
 
     @property
-    def message_count(self):
+    def message_count(self) -> int:
         """Return the number of messages that can be read."""
         return sum(t.message_count for t in self.topics.values())
 
     # -- messages ---------------------------------------------------------------------
 
-    def messages(self, topics=None, start_time_ns=None):
+    def messages(self, topics: Optional[Iterable[str]] = None,
+                 start_time_ns: Optional[int] = None) -> Iterator[BagMessage]:
         """Yield BagMessage in log time order, of ``topics`` only, from ``start_time_ns`` on."""
         wanted = None if topics is None else set(topics)
         summaries = self._summaries_of_files()
@@ -303,7 +308,7 @@ class BagReader:
                 if start_time_ns is None or message.log_time_ns >= start_time_ns:
                     yield message
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[BagMessage]:
         """Iterate all messages, see :meth:`messages`."""
         return self.messages()
 
@@ -439,6 +444,6 @@ class BagReader:
         return chunk.message_start_time, messages
 
 
-def open_bag(path):
+def open_bag(path: Union[str, os.PathLike[str]]) -> BagReader:
     """Open a bag directory or ``.mcap`` file for reading; see :class:`BagReader`."""
     return BagReader(path)

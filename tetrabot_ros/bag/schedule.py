@@ -7,6 +7,8 @@ The clock and the sleep are parameters, so tests drive it with a fake clock.
 """
 
 import math
+import queue
+import threading
 import time
 
 
@@ -106,6 +108,81 @@ def paced(messages, scheduler, sleep=time.sleep, should_stop=lambda: False, idle
                 break
             sleep(min(wait, max_sleep))
         yield message
+
+
+def playback_end_ns(first_ns, duration_s=-1.0, until_ns=-1):
+    """
+    Return the last bag time to play (None: to the end), as rosbag2's player.
+
+    ``duration_s`` (``--playback-duration``) counts from ``first_ns``, the bag time
+    playback starts at; ``until_ns`` (``--playback-until-*``) is a bag time. A
+    negative value is off; with both on, the later of the two ends playback.
+    """
+    ends = []
+    if duration_s is not None and duration_s >= 0:
+        ends.append(int(first_ns) + int(round(duration_s * 1e9)))
+    if until_ns is not None and until_ns >= 0:
+        ends.append(int(until_ns))
+    return max(ends) if ends else None
+
+
+def until(messages, end_ns):
+    """Yield the messages of ``messages`` up to log time ``end_ns`` (None: all)."""
+    for message in messages:
+        if end_ns is not None and message.log_time_ns > end_ns:
+            return
+        yield message
+
+
+def read_ahead(items, size):
+    """
+    Yield ``items`` as they are produced by a thread that keeps up to ``size`` ready.
+
+    ``--read-ahead-queue-size``: reading and decompressing the next chunk happens
+    while the caller waits for the next message's time. An exception of the
+    producer is raised here; closing the generator stops the producer.
+    """
+    if size <= 0:
+        yield from items
+        return
+    ready = queue.Queue(maxsize=size)
+    done = object()
+    closing = threading.Event()
+
+    def produce():
+        try:
+            for item in items:
+                while not closing.is_set():
+                    try:
+                        ready.put((item, None), timeout=0.05)
+                        break
+                    except queue.Full:
+                        continue
+                if closing.is_set():
+                    return
+            result = (done, None)
+        except BaseException as err:  # handed to the consumer
+            result = (done, err)
+        while not closing.is_set():
+            try:
+                ready.put(result, timeout=0.05)
+                return
+            except queue.Full:
+                continue
+
+    producer = threading.Thread(target=produce, name='tetrabot_read_ahead', daemon=True)
+    producer.start()
+    try:
+        while True:
+            item, err = ready.get()
+            if item is done:
+                if err is not None:
+                    raise err
+                return
+            yield item
+    finally:
+        closing.set()
+        producer.join(timeout=5)
 
 
 def parse_remaps(rules):

@@ -11,10 +11,13 @@ statistics, chunk and metadata indexes). A bag directory ``NAME/`` holds
 ``NAME_0.mcap`` and ``metadata.yaml`` (version 9), as ``ros2 bag record -s mcap``.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
 import time
+from typing import Any, Dict, Iterable, List, Optional, Sequence, Union
 
 from tetrabot_ros.bag.metadata import bag_info, dump_info, write_metadata_yaml
 from tetrabot_ros.bag.msgdefs import message_definition, normalize_type, type_description_hash
@@ -31,14 +34,14 @@ class TopicInfo:
     name: str
     msg_type: str
     serialization_format: str = 'cdr'
-    qos_profiles: list = field(default_factory=list)
+    qos_profiles: List[Dict[str, Any]] = field(default_factory=list)
     type_hash: str = ''
     definition: str = ''
     definition_encoding: str = 'ros2msg'
     message_count: int = 0
 
 
-def default_bag_name(now=None):
+def default_bag_name(now: Optional[float] = None) -> str:
     """``rosbag2_YYYY_MM_DD-HH_MM_SS``, the name ``ros2 bag record`` gives a new bag."""
     return time.strftime('rosbag2_%Y_%m_%d-%H_%M_%S', time.localtime(now))
 
@@ -82,8 +85,12 @@ class BagWriter:
     already flushed can be read back by :func:`tetrabot_ros.bag.open_bag`.
     """
 
-    def __init__(self, path, compression='zstd', chunk_size=1024 * 1024, search_paths=None,
-                 ros_distro=None, custom_data=None):
+    def __init__(self, path: Union[str, os.PathLike[str]], compression: str = 'zstd',
+                 chunk_size: int = 1024 * 1024, search_paths: Optional[Sequence[str]] = None,
+                 ros_distro: Optional[str] = None,
+                 custom_data: Optional[Dict[str, str]] = None,
+                 max_file_size: int = 0, max_file_duration_s: float = 0.0) -> None:
+        """Create the bag at ``path``; raise FileExistsError if it exists, ValueError if bad."""
         from tetrabot_ros.bag import require_extra
 
         if compression not in COMPRESSIONS:
@@ -92,8 +99,13 @@ class BagWriter:
         from mcap.well_known import Profile
         from mcap.writer import CompressionType, Writer
 
+        if max_file_size < 0 or max_file_duration_s < 0:
+            raise ValueError('the maximum file size and duration must not be negative')
         path = Path(path)
         if path.suffix == '.mcap':
+            if max_file_size or max_file_duration_s:
+                raise ValueError(f'{path}: a single .mcap file cannot be split; give a bag '
+                                 'directory to split into files')
             self.directory = None
             self.mcap_path = path
             if os.path.lexists(path):
@@ -106,30 +118,94 @@ class BagWriter:
         self._search_paths = search_paths
         self._ros_distro = ros_distro
         self._custom_data = custom_data
-        try:
-            self._stream = open(self.mcap_path, 'xb')
-        except OSError as err:
-            raise type(err)(f'cannot write {self.mcap_path}: {err.strerror or err}') from None
-        kind = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-                'none': CompressionType.NONE}[compression]
-        self._writer = Writer(self._stream, chunk_size=chunk_size, compression=kind)
-        self._writer.start(profile=Profile.ROS2, library=_library_name())
-        self.topics = {}
-        self._channels = {}
-        self._schemas = {}
-        self._sequence = {}
-        self.start_ns = None
-        self.end_ns = None
+        self._max_size = int(max_file_size)
+        self._max_duration_ns = int(round(max_file_duration_s * 1e9))
+        self._mcap = (Writer, Profile.ROS2, chunk_size, {
+            'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+            'none': CompressionType.NONE}[compression])
+        self.topics: Dict[str, TopicInfo] = {}
+        self._channels: Dict[str, int] = {}
+        self._schemas: Dict[str, Any] = {}
+        self._sequence: Dict[str, int] = {}
+        self.start_ns: Optional[int] = None
+        self.end_ns: Optional[int] = None
+        self.files: List[Dict[str, Any]] = []   # per file: path, start, end, count
         self.closed = False
-        self.info = None
+        self.info: Optional[Dict[str, Any]] = None
+        self._open_file(self.mcap_path)
+
+    def _open_file(self, mcap_path):
+        """Start ``mcap_path`` (a new file of the bag) with every schema and channel so far."""
+        writer_class, profile, chunk_size, kind = self._mcap
+        try:
+            self._stream = open(mcap_path, 'xb')
+        except OSError as err:
+            raise type(err)(f'cannot write {mcap_path}: {err.strerror or err}') from None
+        self.mcap_path = mcap_path
+        self._writer = writer_class(self._stream, chunk_size=chunk_size, compression=kind)
+        self._writer.start(profile=profile, library=_library_name())
+        self.files.append({'path': mcap_path.name, 'start': None, 'end': None, 'count': 0})
+        self._file_bytes, self._seen_tell = 0, 0
+        schemas = {}
+        for msg_type, (_, encoding, definition) in self._schemas.items():
+            schemas[msg_type] = self._writer.register_schema(
+                name=msg_type, encoding=encoding, data=definition.encode('utf-8'))
+            self._schemas[msg_type] = (schemas[msg_type], encoding, definition)
+        for name, info in self.topics.items():
+            self._channels[name] = self._register_channel(info, schemas[info.msg_type][0]
+                                                          if False else
+                                                          self._schemas[info.msg_type][0])
+
+    def _register_channel(self, info, schema_id):
+        return self._writer.register_channel(
+            topic=info.name, message_encoding=info.serialization_format, schema_id=schema_id,
+            metadata={'offered_qos_profiles': dump_profiles(info.qos_profiles),
+                      'topic_type_hash': info.type_hash})
+
+    def _file_size(self):
+        """Bytes of the current file, counting the chunk in progress uncompressed."""
+        tell = self._stream.tell()
+        if tell != self._seen_tell:   # a chunk went out: what was pending is in the file
+            self._seen_tell, self._file_bytes = tell, 0
+        return tell + self._file_bytes
+
+    def _should_split(self, log_time_ns):
+        current = self.files[-1]
+        if not current['count']:
+            return False
+        if self._max_duration_ns and log_time_ns - current['start'] >= self._max_duration_ns:
+            return True
+        return bool(self._max_size) and self._file_size() >= self._max_size
+
+    def _finish_file(self):
+        """Write the current file's ``rosbag2`` record and summary, and close it."""
+        self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_info(self._info())})
+        self._writer.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+
+    def _split(self):
+        """Close the current file and go on in ``NAME_<n+1>.mcap`` (rosbag2's split)."""
+        self._finish_file()
+        self._open_file(self.directory / f'{self.directory.name}_{len(self.files)}.mcap')
+
+    def _info(self):
+        return bag_info(list(self.topics.values()),
+                        [(f['path'], f['start'] or 0, f['end'] or 0, f['count'])
+                         for f in self.files],
+                        self.start_ns or 0, self.end_ns or 0, self._ros_distro,
+                        self._custom_data)
 
     @property
-    def message_count(self):
+    def message_count(self) -> int:
         """Messages written so far."""
         return sum(t.message_count for t in self.topics.values())
 
-    def add_topic(self, name, msg_type, qos_profiles=(), type_hash=None, definition=None,
-                  definition_encoding='ros2msg', serialization_format='cdr'):
+    def add_topic(self, name: str, msg_type: str, qos_profiles: Iterable[Dict[str, Any]] = (),
+                  type_hash: Optional[str] = None, definition: Optional[str] = None,
+                  definition_encoding: str = 'ros2msg',
+                  serialization_format: str = 'cdr') -> TopicInfo:
         """
         Add a topic (an MCAP channel, and the type's schema if new); returns its TopicInfo.
 
@@ -166,7 +242,8 @@ class BagWriter:
         self._sequence[name] = 0
         return info
 
-    def write(self, topic, data, log_time_ns, publish_time_ns=None, sequence=None):
+    def write(self, topic: str, data: Union[bytes, bytearray, memoryview], log_time_ns: int,
+              publish_time_ns: Optional[int] = None, sequence: Optional[int] = None) -> None:
         """Write one serialized message; ``log_time_ns`` is the receive time (ns since epoch)."""
         self._check_open()
         try:
@@ -187,7 +264,7 @@ class BagWriter:
         if self.end_ns is None or log_time_ns > self.end_ns:
             self.end_ns = log_time_ns
 
-    def flush(self):
+    def flush(self) -> None:
         """End the chunk in progress and push it to the file, so a crash cannot lose it."""
         self._check_open()
         flush = getattr(self._writer, 'flush', None)  # mcap >= 1.2
@@ -195,7 +272,7 @@ class BagWriter:
             flush()
         self._stream.flush()
 
-    def close(self):
+    def close(self) -> Optional[Dict[str, Any]]:
         """Write the ``rosbag2`` record, the summary and ``metadata.yaml``; return the info."""
         if self.closed:
             return self.info
@@ -217,8 +294,10 @@ class BagWriter:
         if self.closed:
             raise ValueError('the bag is closed')
 
-    def __enter__(self):
+    def __enter__(self) -> BagWriter:
+        """Return the writer; the ``with`` block's end closes it."""
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
+        """Close the bag, also when the block raised."""
         self.close()

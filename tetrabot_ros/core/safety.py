@@ -19,14 +19,23 @@ time. The :class:`Supervisor` turns commands into the setpoints to write:
 :class:`DropCounter` counts commands that were sent but never arrived.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 import enum
 import math
+from typing import Callable, Optional
 
 import numpy as np
+import numpy.typing as npt
 
-from ..hardware.channels import channel_name, CHANNELS
 from ..model.pressure import bar_text
+from ..model.topology import channel_name, CHANNELS
+
+#: Pressures [Pa], one per channel.
+Pressures = npt.NDArray[np.float64]
+#: One flag per channel.
+Mask = npt.NDArray[np.bool_]
 
 
 class State(enum.Enum):
@@ -42,7 +51,7 @@ class State(enum.Enum):
 class Refused(ValueError):
     """A command that is not applied; ``kind`` names the rule, the message says why."""
 
-    def __init__(self, kind, message):
+    def __init__(self, kind: str, message: str) -> None:
         super().__init__(message)
         self.kind = kind
 
@@ -57,7 +66,7 @@ class Limits:
     command_timeout_s: float = 0.5
     safe_pa: float = 0.5e5
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         """Raise ValueError unless the limits are consistent."""
         values = (self.min_pa, self.max_pa, self.slew_pa_per_s, self.command_timeout_s,
                   self.safe_pa)
@@ -71,7 +80,7 @@ class Limits:
             raise ValueError('slew rate and command timeout must be > 0')
 
 
-def validate(values, limits, channels=CHANNELS):
+def validate(values: npt.ArrayLike, limits: Limits, channels: int = CHANNELS) -> Pressures:
     """Return ``values`` as a float array, or raise Refused saying what is wrong."""
     try:
         arr = np.asarray(values, dtype=float)
@@ -81,10 +90,11 @@ def validate(values, limits, channels=CHANNELS):
         raise Refused('length', f'wrong length: {arr.size} values, expected {channels}')
     bad = np.flatnonzero(~np.isfinite(arr))
     if bad.size:
-        raise Refused('finite', f'non-finite value at {channel_name(bad[0])} ({arr[bad[0]]})')
+        raise Refused('finite',
+                      f'non-finite value at {channel_name(int(bad[0]))} ({arr[bad[0]]})')
     out = np.flatnonzero((arr < limits.min_pa) | (arr > limits.max_pa))
     if out.size:
-        i = out[0]
+        i = int(out[0])
         raise Refused('range', f'{channel_name(i)} = {bar_text(arr[i])} bar outside '
                       f'[{bar_text(limits.min_pa)}, {bar_text(limits.max_pa)}] bar')
     return arr
@@ -93,19 +103,19 @@ def validate(values, limits, channels=CHANNELS):
 class SlewLimiter:
     """Per-channel rate limit: each output moves by at most ``rate * dt`` per step."""
 
-    def __init__(self, rate_per_s, initial):
+    def __init__(self, rate_per_s: float, initial: npt.ArrayLike) -> None:
         self.rate = rate_per_s
-        self.value = np.array(initial, dtype=float)
+        self.value: Pressures = np.array(initial, dtype=float)
 
-    def step(self, goal, dt):
+    def step(self, goal: Pressures, dt: float) -> tuple[Pressures, Mask]:
         """Move toward ``goal``; return (new value, mask of channels that were limited)."""
         reach = self.rate * max(dt, 0.0)
         new = np.clip(goal, self.value - reach, self.value + reach)
-        limited = new != goal
+        limited: Mask = new != goal
         self.value = new
         return new.copy(), limited
 
-    def jump(self, value):
+    def jump(self, value: npt.ArrayLike) -> None:
         """Set the value at once (safe state)."""
         self.value = np.array(value, dtype=float)
 
@@ -113,32 +123,32 @@ class SlewLimiter:
 class Supervisor:
     """The safety state machine between pressure commands and the backend."""
 
-    def __init__(self, limits, now, channels=CHANNELS):
+    def __init__(self, limits: Limits, now: float, channels: int = CHANNELS) -> None:
         self.limits = limits
         self.channels = channels
         self.safe = np.full(channels, limits.safe_pa)
         self.state = State.WAITING
-        self.target = None
-        self.last_command = None   # receive time of the last accepted command
+        self.target: Optional[Pressures] = None
+        self.last_command: Optional[float] = None   # receive time of the last accepted one
         self.accepted = 0
         self.refused = 0
-        self.last_refusal = None   # the last Refused error
+        self.last_refusal: Optional[Refused] = None   # the last Refused error
         self.ignored = 0           # valid commands that arrived while latched
-        self.saturations = np.zeros(channels, dtype=int)
+        self.saturations: npt.NDArray[np.int_] = np.zeros(channels, dtype=int)
         self._slew = SlewLimiter(limits.slew_pa_per_s, self.safe)
         self._last_output = now
 
     @property
-    def output(self):
+    def output(self) -> Pressures:
         """Return the setpoints last produced."""
         return self._slew.value.copy()
 
     @property
-    def latched(self):
+    def latched(self) -> bool:
         """Return whether the outputs are held at the safe pressure until reset (or for good)."""
         return self.state in (State.ESTOP, State.FAULT)
 
-    def command(self, values, now):
+    def command(self, values: npt.ArrayLike, now: float) -> bool:
         """
         Take a command received at ``now``; return whether it was accepted.
 
@@ -158,33 +168,34 @@ class Supervisor:
         self.state = State.ACTIVE
         return True
 
-    def refuse(self, err):
+    def refuse(self, err: Refused) -> None:
         """Count a refused command (a Refused error) and keep its reason."""
         self.refused += 1
         self.last_refusal = err
 
-    def command_age(self, now):
+    def command_age(self, now: float) -> float:
         """Return seconds since the last accepted command (inf if none)."""
         return math.inf if self.last_command is None else now - self.last_command
 
-    def step(self, now):
+    def step(self, now: float) -> Pressures:
         """Return the setpoints to write at ``now``."""
         if self.state is State.ACTIVE and self.command_age(now) > self.limits.command_timeout_s:
             self.state = State.STALE
         if not self.latched:
-            goal = self.target if self.state is State.ACTIVE else self.safe
+            goal = self.safe if self.state is not State.ACTIVE or self.target is None \
+                else self.target
             _, limited = self._slew.step(goal, now - self._last_output)
             self.saturations += limited
         self._last_output = now
         return self.output
 
-    def estop(self):
+    def estop(self) -> Pressures:
         """Latch the safe pressure until :meth:`reset`; return the setpoints to write."""
         if self.state is not State.FAULT:
             self.state = State.ESTOP
         return self.go_safe()
 
-    def reset(self):
+    def reset(self) -> bool:
         """Clear an e-stop; the outputs stay safe until a fresh command. Return success."""
         if self.state is not State.ESTOP:
             return self.state is not State.FAULT
@@ -193,12 +204,12 @@ class Supervisor:
         self.last_command = None
         return True
 
-    def fault(self):
+    def fault(self) -> Pressures:
         """Latch the safe pressure for good (backend lost); return the setpoints."""
         self.state = State.FAULT
         return self.go_safe()
 
-    def go_safe(self):
+    def go_safe(self) -> Pressures:
         """Jump to the safe pressure at once and return it."""
         self._slew.jump(self.safe)
         return self.output
@@ -211,18 +222,19 @@ class TrackingMonitor:
     A measurement that is not finite counts as off: it cannot show the regulator following.
     """
 
-    def __init__(self, tolerance_pa, timeout_s, channels=CHANNELS):
+    def __init__(self, tolerance_pa: float, timeout_s: float, channels: int = CHANNELS) -> None:
         if not (0 <= tolerance_pa < math.inf and 0 <= timeout_s < math.inf):
             raise ValueError('tracking tolerance and timeout must be finite and >= 0')
         self.tolerance_pa = tolerance_pa
         self.timeout_s = timeout_s
-        self._since = np.full(channels, np.nan)
+        self._since: Pressures = np.full(channels, np.nan)
 
-    def update(self, setpoint, measured, now):
+    def update(self, setpoint: npt.ArrayLike, measured: npt.ArrayLike, now: float) -> Mask:
         """Return the mask of channels off by more than the tolerance for over the timeout."""
-        off = ~(np.abs(np.asarray(measured) - np.asarray(setpoint)) <= self.tolerance_pa)
+        off: Mask = ~(np.abs(np.asarray(measured) - np.asarray(setpoint)) <= self.tolerance_pa)
         self._since = np.where(off, np.where(np.isnan(self._since), now, self._since), np.nan)
-        return off & (now - self._since > self.timeout_s)
+        stuck: Mask = off & (now - self._since > self.timeout_s)
+        return stuck
 
 
 class DropCounter:
@@ -238,12 +250,12 @@ class DropCounter:
     but tallied in ``uncounted``. None (a middleware that does not number) is ignored.
     """
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.dropped = 0
         self.uncounted = 0
-        self._last = None
+        self._last: Optional[int] = None
 
-    def update(self, seq, publishers=lambda: 1):
+    def update(self, seq: Optional[int], publishers: Callable[[], int] = lambda: 1) -> None:
         """Take the sequence number of the message just received."""
         if seq is None:
             return

@@ -14,6 +14,7 @@ import time
 import numpy as np
 
 from . import canframes as cf
+from .canlink import import_can, open_bus
 from .itv3050 import RegulatorBank
 
 
@@ -22,7 +23,6 @@ class SimulatedBoard:
 
     def __init__(self, interface='virtual', channel='tetrabot', setpoint_id=cf.SETPOINT_ID,
                  status_id=cf.STATUS_ID, tau_s=0.1, dead_time_s=0.02, watchdog_s=0.5):
-        from .canbus import import_can, open_bus
         can = self._can = import_can()
         self._ids = (setpoint_id, status_id)
         self._bank = RegulatorBank(cf.PER_FRAME * cf.FRAMES, tau_s, dead_time_s,

@@ -1,10 +1,11 @@
 """
 The can backend: setpoints to a regulator board over CAN with python-can.
 
-Frame layout in :mod:`tetrabot_ros.hardware.canframes`. The link counts as lost
-when no status frame has arrived for ``status_timeout_s``. ``simulate_board``
-starts a :class:`~tetrabot_ros.hardware.can_board.SimulatedBoard` on the same
-bus (for the ``virtual`` interface: demos and tests without hardware).
+Frame layout in :mod:`tetrabot_ros.hardware.canframes`, the bus opened by
+:mod:`tetrabot_ros.hardware.canlink`. The link counts as lost when no status frame
+has arrived for ``status_timeout_s``. ``simulate_board`` starts a
+:class:`~tetrabot_ros.hardware.can_board.SimulatedBoard` on the same bus (for the
+``virtual`` interface: demos and tests without hardware).
 """
 
 import math
@@ -15,28 +16,8 @@ import numpy as np
 
 from . import canframes as cf
 from .base import Backend, BackendError, BackendUnavailable, LinkLost, Option
-
-
-def import_can():
-    """Return the can module, or raise BackendUnavailable if python-can is missing."""
-    try:
-        import can
-    except ImportError:
-        raise BackendUnavailable(
-            'python-can is not installed: pip install "tetrabot_ros[can]"') from None
-    return can
-
-
-def open_bus(can, interface, channel, bitrate=0):
-    """Open a python-can bus; failures become BackendUnavailable."""
-    kwargs = {'interface': interface, 'channel': channel}
-    if bitrate:
-        kwargs['bitrate'] = bitrate
-    try:
-        return can.Bus(**kwargs)
-    except (can.CanError, OSError, ValueError, ImportError) as err:
-        raise BackendUnavailable(
-            f'cannot open CAN {interface} channel {channel!r}: {err}') from None
+from .can_board import SimulatedBoard
+from .canlink import import_can, open_bus
 
 
 class CanBackend(Backend):
@@ -46,10 +27,10 @@ class CanBackend(Backend):
     options = {
         'interface': Option('socketcan', 'python-can interface (socketcan, virtual, ...)'),
         'channel': Option('can0', 'python-can channel'),
-        'bitrate': Option(0, 'bit rate, bit/s (0: as the interface is configured)'),
+        'bitrate': Option(0, 'bit rate (0: as the interface is configured)', 'bit/s'),
         'setpoint_id': Option(cf.SETPOINT_ID, 'CAN ID of the first setpoint frame'),
         'status_id': Option(cf.STATUS_ID, 'CAN ID of the first status frame'),
-        'status_timeout_s': Option(0.5, 'link lost after this long without a status frame, s'),
+        'status_timeout_s': Option(0.5, 'link lost after this long without a status frame', 's'),
         'simulate_board': Option(False, 'run a simulated regulator board on the same bus'),
     }
 
@@ -74,7 +55,6 @@ class CanBackend(Backend):
         self._bus = open_bus(can, interface, channel, bitrate)
         self.board = None
         if simulate_board:
-            from .can_board import SimulatedBoard
             try:
                 self.board = SimulatedBoard(interface, channel, setpoint_id, status_id)
             except BackendUnavailable:

@@ -12,24 +12,11 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 import yaml
 
-LIMBS = 4
-MUSCLES = 3
-CHANNELS = LIMBS * MUSCLES
+from ..model.topology import channel_index, channel_name, CHANNELS, LIMBS, MUSCLES
 
 
 class ChannelConfigError(ValueError):
     """A channel map file or entry that cannot be used; the message says what to fix."""
-
-
-def channel_index(limb, muscle):
-    """Return the physical index of (limb, muscle), both counted from 1."""
-    return MUSCLES * (limb - 1) + (muscle - 1)
-
-
-def channel_name(index):
-    """Return the name of physical channel ``index``, e.g. ``L2M3``."""
-    limb, muscle = divmod(index, MUSCLES)
-    return f'L{limb + 1}M{muscle + 1}'
 
 
 @dataclass(frozen=True)

@@ -22,7 +22,7 @@ class NidaqmxBackend(Backend):
         'ai_channels': Option('', 'analog inputs of the monitor outputs (empty: no read-back)'),
         'ai_terminal_config': Option('RSE', 'analog input terminal configuration: RSE, NRSE, '
                                             'DIFF, PSEUDO_DIFF or DEFAULT'),
-        'timeout_s': Option(1.0, 'write and read timeout, s'),
+        'timeout_s': Option(1.0, 'write and read timeout', 's'),
     }
 
     def __init__(self, channel_map, ao_channels='Dev1/ao0:11', ai_channels='',

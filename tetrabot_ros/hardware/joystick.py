@@ -64,9 +64,9 @@ class PatternSource:
     options = {
         'pattern': Option('circle', f'scripted pattern: {", ".join(PATTERNS)}'),
         'file': Option('', 'CSV of t,vx,vy,switch rows to play instead (looped)'),
-        'period_s': Option(4.0, 'pattern period, s'),
-        'centre_v': Option(3.0, 'pattern centre, V'),
-        'amplitude_v': Option(2.0, 'pattern amplitude, V'),
+        'period_s': Option(4.0, 'pattern period', 's'),
+        'centre_v': Option(3.0, 'pattern centre', 'V'),
+        'amplitude_v': Option(2.0, 'pattern amplitude', 'V'),
     }
 
     def __init__(self, pattern='circle', period_s=4.0, centre_v=3.0, amplitude_v=2.0):

@@ -21,8 +21,8 @@ import time
 import numpy as np
 
 from .base import Backend, BackendError, BackendUnavailable, LinkLost, Option
-from .channels import channel_name, CHANNELS
 from .itv3050 import quantise, RegulatorBank
+from ..model.topology import channel_name, CHANNELS
 
 FAULTS = ('', 'write_error', 'stuck', 'link_lost')
 CLOSED_MARK = '# closed'
@@ -33,11 +33,11 @@ class MockBackend(Backend):
 
     name = 'mock'
     options = {
-        'tau_s': Option(0.1, 'regulator time constant, s'),
-        'dead_time_s': Option(0.02, 'regulator dead time, s'),
-        'output_min_v': Option(-10.0, 'analog output and input range low end, V'),
-        'output_max_v': Option(10.0, 'analog output and input range high end, V'),
-        'bits': Option(16, 'converter resolution, bits'),
+        'tau_s': Option(0.1, 'regulator time constant', 's'),
+        'dead_time_s': Option(0.02, 'regulator dead time', 's'),
+        'output_min_v': Option(-10.0, 'analog output and input range, low end', 'V'),
+        'output_max_v': Option(10.0, 'analog output and input range, high end', 'V'),
+        'bits': Option(16, 'converter resolution', 'bits'),
         'record_path': Option('', 'append every write to this CSV file (empty: off)'),
         'fault': Option('', 'inject a fault: write_error, stuck or link_lost (empty: none)'),
         'fault_after': Option(0, 'number of good writes before the fault starts'),

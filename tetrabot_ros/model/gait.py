@@ -1,14 +1,15 @@
 """
 Gaits: one circular trajectory form for every gait, smooth transitions, CoG shift.
 
-Each role j's tip follows, in its limb base frame (design.md 2.5, eq 12)::
+Each role j's tip follows, in its limb base frame, eq (12) with a direction of rotation
+(:func:`circular_trajectory`; README, "Where we differ from the paper")::
 
     x_j = -s_j rho_j cos(spin_j 2 pi t / tau + beta_j)
     y_j =      rho_j sin(spin_j 2 pi t / tau + beta_j)
 
 with ``s`` the direction of rotation, ``beta`` the phase offset and ``spin`` 1 for
 a moving limb, 0 for the body limb's static CoG lean. The tip target goes through
-the IK (eq 8), muscle lengths (eq 1) and the pressure map to 12 pressures.
+the IK (eq 8), muscle lengths (eq 1) and the pressure map (Sec. III-A) to 12 pressures.
 
 Transitions: each role's radius rho slews at ``rho_rate``; a role whose pattern
 (s, beta, spin) must change first brings rho to 0 (a straight limb, every muscle at
@@ -17,15 +18,25 @@ does the same for all roles. So commanded pressures stay continuous; a final lim
 of ``max_step_bar`` per tick per muscle guarantees it and counts any intervention.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 import enum
 import math
-from typing import NamedTuple
+from typing import cast, Dict, List, NamedTuple, Optional, Sequence, Tuple, TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
-from .kinematics import lengths_from_config, orientations, phi_from_radius, wrap_angle
+from .kinematics import (bending_direction, FloatArray, lengths_from_config, Orientation,
+                         orientations, phi_from_radius, wrap_angle)
 from .pressure import PressureMap
+
+if TYPE_CHECKING:
+    from .params import ModelParams
+
+#: A gait pattern (s, beta, spin): direction of rotation, phase offset [rad], 1 or 0.
+Pattern = Tuple[float, float, float]
 
 
 class Mode(enum.Enum):
@@ -50,7 +61,7 @@ class GaitCommand:
     rho_left: float = 0.0
     rho_right: float = 0.0
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         """Check that the radii are finite and non-negative."""
         for name in ('rho_left', 'rho_right'):
             v = getattr(self, name)
@@ -60,27 +71,49 @@ class GaitCommand:
 
 #: (s, beta, spin) of each pattern; see the module docstring. Limbs 3 and 4 are
 #: mirror images (about the XZ plane), so they turn in opposite senses about their
-#: own +Z (the paper's text: limb 3 anti-clockwise, limb 4 clockwise to go forward)
-#: and touch the ground together with both tips sweeping backward. design.md 2.5's
-#: "s = +1 on limbs 3 and 4" turns both the same way: their strokes then cancel
-#: along X (see test_gait.py::test_crawl_strokes_push_the_robot).
-FORWARD_LEFT = (-1.0, 0.0, 1.0)
-FORWARD_RIGHT = (1.0, math.pi, 1.0)
-BACKWARD_LEFT = (1.0, math.pi, 1.0)
-BACKWARD_RIGHT = (-1.0, 0.0, 1.0)
-TURN_LEFT = (1.0, math.pi, 1.0)      # the paper's x = rho cos(wt), y = rho sin(wt + pi)
-TURN_RIGHT = (-1.0, math.pi, 1.0)    # x flipped
-LEAN_FORWARD = (1.0, math.pi, 0.0)   # x = +rho: body tip toward +X
-LEAN_BACKWARD = (1.0, 0.0, 0.0)      # x = -rho
+#: own +Z (the paper's text, Sec. IV-B: limb 3 anti-clockwise, limb 4 clockwise to go
+#: forward) and touch the ground together with both tips sweeping backward. With
+#: s = +1 on both their strokes would cancel along X (README, "Where we differ from
+#: the paper"; test_gait.py::test_crawl_strokes_push_the_robot).
+FORWARD_LEFT: Pattern = (-1.0, 0.0, 1.0)
+FORWARD_RIGHT: Pattern = (1.0, math.pi, 1.0)
+BACKWARD_LEFT: Pattern = (1.0, math.pi, 1.0)
+BACKWARD_RIGHT: Pattern = (-1.0, 0.0, 1.0)
+TURN_LEFT: Pattern = (1.0, math.pi, 1.0)     # Sec. IV-C: x = rho cos(wt), y = rho sin(wt + pi)
+TURN_RIGHT: Pattern = (-1.0, math.pi, 1.0)   # x flipped
+LEAN_FORWARD: Pattern = (1.0, math.pi, 0.0)  # x = +rho: body tip toward +X
+LEAN_BACKWARD: Pattern = (1.0, 0.0, 0.0)     # x = -rho
+
+#: A role's target: its radius rho [m] and pattern (None: at rest in any pattern).
+Target = Tuple[float, Optional[Pattern]]
 
 
-def targets(command, params):
+def circular_trajectory(rho: npt.ArrayLike, t: float, period: float, s: npt.ArrayLike = 1.0,
+                        beta: npt.ArrayLike = 0.0,
+                        spin: npt.ArrayLike = 1.0) -> Tuple[FloatArray, FloatArray]:
+    """
+    Return the tip target (x, y) [m] on the circular limb trajectory at time ``t``, eq (12).
+
+    x = -s rho cos(spin 2 pi t / tau + beta), y = rho sin(spin 2 pi t / tau + beta),
+    ``period`` = tau in the unit of ``t``. The paper's eq (12) is ``s = 1``, ``spin = 1``;
+    ``s = -1`` turns the other way about the limb's +Z (its "-rho changed to +rho") and
+    ``spin = 0`` holds the tip still at phase ``beta`` (the CoG lean, Sec. IV-D).
+    Broadcasts over arrays of ``rho``, ``s``, ``beta`` and ``spin``.
+    """
+    angle = np.multiply(spin, 2.0 * math.pi / period * t) + beta
+    x: FloatArray = np.multiply(np.negative(s), rho) * np.cos(angle)
+    y: FloatArray = np.multiply(rho, np.sin(angle))
+    return x, y
+
+
+def targets(command: GaitCommand, params: ModelParams) -> Tuple[Target, Target, Target, Target]:
     """
     Return the target (rho, pattern) of each role (body, front, left, right).
 
     ``pattern`` None means the role rests (rho 0) in whatever pattern it has.
     """
-    rest = (0.0, None)
+    rest: Target = (0.0, None)
+    lean: Target
     mode, rho3, rho4 = command.mode, command.rho_left, command.rho_right
     rho3, rho4 = min(rho3, params.rho_max), min(rho4, params.rho_max)
     if mode in (Mode.FORWARD, Mode.BACKWARD):
@@ -101,12 +134,12 @@ def targets(command, params):
 class GaitOutput(NamedTuple):
     """One tick of the gait, in physical limb order (limbs 1..4, muscles 1..3)."""
 
-    pressures: np.ndarray   # (12,) bar
-    theta: np.ndarray       # (4,) rad, each limb in its own base frame
-    phi: np.ndarray         # (4,) rad
-    lengths: np.ndarray     # (4, 3) m
+    pressures: FloatArray   # (12,) bar
+    theta: FloatArray       # (4,) rad, each limb in its own base frame
+    phi: FloatArray         # (4,) rad
+    lengths: FloatArray     # (4, 3) m
     mode: Mode              # the mode whose patterns are engaged
-    rho: np.ndarray         # (4,) m, per role (body, front, left, right)
+    rho: FloatArray         # (4,) m, per role (body, front, left, right)
     saturated: int          # muscles cut off by the pressure limits this tick
     limited: int            # muscles held back by max_step_bar this tick
 
@@ -119,7 +152,7 @@ class Gait:
     the phase 2 pi t / (tau * tick) comes from it (so jitter does not drift the gait).
     """
 
-    def __init__(self, params, orientation=None):
+    def __init__(self, params: ModelParams, orientation: Optional[Orientation] = None) -> None:
         """Start at rest, in ``orientation`` (default: the canonical one)."""
         self.params = params
         self.pressure_map = PressureMap(params)
@@ -127,31 +160,28 @@ class Gait:
         self.command = GaitCommand()
         self.mode = Mode.STOP
         self.limited_total = 0
-        self._pending = None
+        self._pending: Optional[Orientation] = None
         self._rho = np.zeros(4)
-        self._patterns = [None] * 4
-        self._phi_cache = (None, None)
-        self._const_cache = {}
-        self._last = None
-        self._t_last = None
-        self._omega = 2.0 * math.pi / params.period
+        self._patterns: List[Optional[Pattern]] = [None] * 4
+        self._phi_cache: Tuple[Optional[bytes], FloatArray] = (None, np.zeros(4))
+        self._const_cache: Dict[Tuple[Tuple[Optional[Pattern], ...], int],
+                                Tuple[FloatArray, ...]] = {}
+        self._last: Optional[FloatArray] = None
+        self._t_last: Optional[float] = None
 
     # --- commands ---------------------------------------------------------------
-    def set_command(self, command):
-        """Set the command that :meth:`step` moves toward."""
-        self.command = command
-
-    def set_orientation(self, orientation):
+    def set_orientation(self, orientation: Orientation) -> None:
         """Remap to ``orientation``: :meth:`step` ramps through neutral, then switches."""
         self._pending = None if orientation == self.orientation else orientation
 
     @property
-    def remapping(self):
+    def remapping(self) -> bool:
         """Whether a remap is under way (ramping to neutral)."""
         return self._pending is not None
 
     # --- evaluation ---------------------------------------------------------------
-    def evaluate(self, command, t, orientation=None):
+    def evaluate(self, command: GaitCommand, t: float,
+                 orientation: Optional[Orientation] = None) -> GaitOutput:
         """Return the steady-state :class:`GaitOutput` of ``command`` at time ``t``."""
         goal = targets(command, self.params)
         rho = np.array([r for r, _ in goal])
@@ -159,8 +189,8 @@ class Gait:
         return self._pose(rho, patterns, t, orientation or self.orientation, command.mode,
                           limit=False)
 
-    def step(self, t, command=None):
-        """Advance one tick toward ``command`` (default: the last one set) at time ``t``."""
+    def step(self, t: float, command: Optional[GaitCommand] = None) -> GaitOutput:
+        """Advance one tick toward ``command`` (default: the last one given) at time ``t``."""
         if command is not None:
             self.command = command
         goal = targets(self.command, self.params)
@@ -185,15 +215,16 @@ class Gait:
         return self._pose(self._rho, self._patterns, t, self.orientation, self.mode, limit=True)
 
     # --- internals ------------------------------------------------------------------
-    def _phi(self, rho):
+    def _phi(self, rho: FloatArray) -> FloatArray:
         """Return phi for each role's radius (eq 8b), cached while rho does not change."""
         key, phi = self._phi_cache
         if key != rho.tobytes():
-            phi = phi_from_radius(rho, self.params.limb_length)
+            phi = np.asarray(phi_from_radius(rho, self.params.limb_length))
             self._phi_cache = (rho.tobytes(), phi)
         return phi
 
-    def _constants(self, patterns, orientation):
+    def _constants(self, patterns: Sequence[Optional[Pattern]],
+                   orientation: Orientation) -> Tuple[FloatArray, ...]:
         """Return (s, beta, spin, psi, order) arrays, cached per patterns and orientation."""
         key = (tuple(patterns), orientation.index)
         cached = self._const_cache.get(key)
@@ -204,16 +235,16 @@ class Gait:
             self._const_cache[key] = cached
         return cached
 
-    def _pose(self, rho, patterns, t, orientation, mode, limit):
+    def _pose(self, rho: FloatArray, patterns: Sequence[Optional[Pattern]], t: float,
+              orientation: Orientation, mode: Mode, limit: bool) -> GaitOutput:
+        """Return the output for radii ``rho`` in ``patterns`` at ``t`` (eqs 12, 8, 1)."""
         p = self.params
         s, beta, spin, psi, order = self._constants(patterns, orientation)
-        angle = spin * (self._omega * t) + beta
-        x = -s * rho * np.cos(angle)
-        y = rho * np.sin(angle)
-        theta_role = np.where(rho > 0.0, np.arctan2(y, x), 0.0)     # eq (8a)
-        phi_role = self._phi(rho)                                   # eq (8b)
+        x, y = circular_trajectory(rho, t, p.period, s, beta, spin)   # eq (12)
+        theta_role = np.where(rho > 0.0, bending_direction(x, y), 0.0)  # eq (8a)
+        phi_role = self._phi(rho)                                     # eq (8b)
         # role j's target is theta - psi_j for the physical limb playing it (see Orientation)
-        theta = wrap_angle(theta_role[order] - psi)
+        theta = cast(FloatArray, wrap_angle(theta_role[order] - psi))
         phi = phi_role[order]
         lengths = lengths_from_config(theta, phi, p.muscle_radius)  # eq (1)
         pressures = self.pressure_map(lengths.reshape(12))
@@ -232,20 +263,8 @@ class Gait:
                           self.pressure_map.last_saturated, limited)
 
 
-def _toward(value, goal, max_step):
+def _toward(value: float, goal: float, max_step: float) -> float:
     """Move ``value`` toward ``goal`` by at most ``max_step``."""
     if abs(goal - value) <= max_step:
         return goal
     return value + math.copysign(max_step, goal - value)
-
-
-def steady_max_step_bar(params):
-    """
-    Return the largest per-tick pressure step of the fastest steady gait (rho = rho_max).
-
-    A muscle's length swings with amplitude r phi; at angular rate 2 pi / tau per tick
-    its pressure moves at most gain * r * phi * 2 pi / tau per tick.
-    """
-    phi = phi_from_radius(params.rho_max, params.limb_length)
-    return (params.pressure_gain_bar_per_m * params.muscle_radius * phi * 2.0 * math.pi /
-            params.gait_period_ticks)

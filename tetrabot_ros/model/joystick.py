@@ -8,20 +8,30 @@ ahead), and limited to [0, rho_max] (README, "Where we differ from the paper").
 Non-finite inputs are refused (ValueError), never limited into a deflection.
 """
 
+from __future__ import annotations
+
+from typing import Tuple, TYPE_CHECKING
+
 import numpy as np
+import numpy.typing as npt
 
 from .gait import GaitCommand, Mode
+
+if TYPE_CHECKING:
+    from .kinematics import FloatArray, Floats
+    from .params import ModelParams
 
 #: Volts a trimpot may read beyond its span (centre +- span) before a sample is refused.
 VOLTAGE_MARGIN_V = 0.25
 
 
-def f(a, b):
-    """Return the paper's smooth switch, (tanh((a + b) 1e6) + 1) / 2."""
-    return 0.5 * (np.tanh((np.asarray(a, dtype=float) + b) * 1e6) + 1.0)
+def f(a: npt.ArrayLike, b: npt.ArrayLike) -> Floats:
+    """Return the paper's smooth switch (tanh((a + b) 1e6) + 1) / 2 of eqs (14)-(15)."""
+    switch: Floats = 0.5 * (np.tanh(np.add(a, b, dtype=float) * 1e6) + 1.0)
+    return switch
 
 
-def _finite(what, value):
+def _finite(what: str, value: npt.ArrayLike) -> FloatArray:
     """Return ``value`` as a float array; raise ValueError if any element is NaN or inf."""
     arr = np.asarray(value, dtype=float)
     if not np.isfinite(arr).all():
@@ -29,7 +39,8 @@ def _finite(what, value):
     return arr
 
 
-def axis_from_voltage(volts, centre_v=3.0, span_v=2.0, margin_v=VOLTAGE_MARGIN_V):
+def axis_from_voltage(volts: npt.ArrayLike, centre_v: float = 3.0, span_v: float = 2.0,
+                      margin_v: float = VOLTAGE_MARGIN_V) -> Floats:
     """
     Return the axis value (v - centre_v) / span_v of a trimpot voltage, held in [-1, 1].
 
@@ -42,10 +53,12 @@ def axis_from_voltage(volts, centre_v=3.0, span_v=2.0, margin_v=VOLTAGE_MARGIN_V
     if bad.any():
         raise ValueError(f'{float(v[bad].ravel()[0]):g} V is outside {low:g}..{high:g} V '
                          f'(centre {centre_v:g} V +- span {span_v:g} V + margin {margin_v:g} V)')
-    return np.clip((v - centre_v) / span_v, -1.0, 1.0)
+    axis: Floats = np.clip((v - centre_v) / span_v, -1.0, 1.0)
+    return axis
 
 
-def sigma_from_voltage(volts, v_min=1.0, v_max=5.0, sigma_max=0.12, margin_v=VOLTAGE_MARGIN_V):
+def sigma_from_voltage(volts: npt.ArrayLike, v_min: float = 1.0, v_max: float = 5.0,
+                       sigma_max: float = 0.12, margin_v: float = VOLTAGE_MARGIN_V) -> Floats:
     """
     Return sigma for a trimpot voltage: v_min..v_max maps linearly onto -sigma_max..sigma_max.
 
@@ -55,17 +68,20 @@ def sigma_from_voltage(volts, v_min=1.0, v_max=5.0, sigma_max=0.12, margin_v=VOL
     return sigma_from_axis(axis_from_voltage(volts, centre, span, margin_v), sigma_max)
 
 
-def sigma_from_axis(axis, sigma_max=0.12):
+def sigma_from_axis(axis: npt.ArrayLike, sigma_max: float = 0.12) -> Floats:
     """Return sigma for a normalised axis value, held in [-1, 1]; NaN or inf raise ValueError."""
-    return np.clip(_finite('axis value', axis), -1.0, 1.0) * sigma_max
+    sigma: Floats = np.clip(_finite('axis value', axis), -1.0, 1.0) * sigma_max
+    return sigma
 
 
-def speed(sigma_x, sigma_y):
+def speed(sigma_x: npt.ArrayLike, sigma_y: npt.ArrayLike) -> Floats:
     """Return v = sqrt(sigma_x^2 + sigma_y^2), eq (13)."""
-    return np.hypot(sigma_x, sigma_y)
+    v: Floats = np.hypot(sigma_x, sigma_y)
+    return v
 
 
-def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
+def rho_from_sigma(sigma_x: npt.ArrayLike, sigma_y: npt.ArrayLike, deadzone: float = 0.01,
+                   rho_max: float = 0.12) -> Tuple[Floats, Floats]:
     """
     Return (rho3, rho4), the left and right crawl radii, from eqs (14)-(15) as corrected.
 
@@ -82,7 +98,8 @@ def rho_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
     return np.clip(rho3, 0.0, rho_max), np.clip(rho4, 0.0, rho_max)
 
 
-def command_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
+def command_from_sigma(sigma_x: float, sigma_y: float, deadzone: float = 0.01,
+                       rho_max: float = 0.12) -> GaitCommand:
     """
     Return the :class:`GaitCommand` for one joystick position.
 
@@ -102,6 +119,6 @@ def command_from_sigma(sigma_x, sigma_y, deadzone=0.01, rho_max=0.12):
     return GaitCommand(Mode.STOP)
 
 
-def command_from_params(sigma_x, sigma_y, params):
+def command_from_params(sigma_x: float, sigma_y: float, params: ModelParams) -> GaitCommand:
     """Return :func:`command_from_sigma` with deadzone and rho_max from ``params``."""
     return command_from_sigma(sigma_x, sigma_y, params.deadzone, params.rho_max)

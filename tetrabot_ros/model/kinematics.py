@@ -4,7 +4,7 @@ Constant-curvature limb kinematics (eqs 1-8) and the tetrahedral robot (eqs 9-11
 Units: metres and radians. Every function takes scalars or numpy arrays and
 broadcasts; a scalar in gives a numpy scalar (or a small array) out.
 
-Conventions (design.md sections 1-2):
+Conventions (the README's "Where we differ from the paper"):
 
 * ``theta`` is the bending direction in [-pi, pi], ``phi`` the bending angle,
   ``phi = 0`` a straight limb. All formulas use ``sinc`` forms, which equal the
@@ -14,61 +14,71 @@ Conventions (design.md sections 1-2):
 * Limbs are numbered 1..4 in names and documentation, indexed 0..3 in arrays.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 from functools import lru_cache
 from itertools import permutations
 import math
+from typing import cast, Optional, Tuple, Union
 
 import numpy as np
+import numpy.typing as npt
+
+#: A float64 array; model functions return one (or a numpy scalar, see :data:`Floats`).
+FloatArray = npt.NDArray[np.float64]
+
+#: What a broadcasting model function returns: a numpy scalar for scalar input, else an array.
+Floats = Union[float, FloatArray]
 
 #: Tetrahedral tilt of the lower limbs below the horizontal, arccos(-1/3) - pi/2.
 DELTA = math.acos(-1.0 / 3.0) - math.pi / 2.0
 
-#: Maximum of g(phi) = (1 - cos phi) / phi and where it is reached (design 2.4).
+#: Maximum of g(phi) = (1 - cos phi) / phi and where it is reached: eq (8b) has one
+#: solution only on (0, PHI_STAR] (README, "Where we differ from the paper").
 PHI_STAR = 2.331122370414423
 G_MAX = 0.7246113537767085
-
-#: Roles in a gait, indexed 0..3: the body limb on top, then the three on the ground.
-ROLES = ('body', 'front', 'left', 'right')
 
 
 #: 2 pi (i - 1) / 3 for muscles i = 1, 2, 3 (eq 1).
 _MUSCLE_ANGLES = 2.0 * np.pi * np.arange(3) / 3.0
 
 
-def _out(a):
+def _out(a: FloatArray) -> Floats:
     """Return a 0-d array as a numpy scalar, anything else unchanged."""
-    return a[()] if isinstance(a, np.ndarray) and a.ndim == 0 else a
+    return cast(Floats, a[()] if isinstance(a, np.ndarray) and a.ndim == 0 else a)
 
 
-def _sinc(u):
+def _sinc(u: npt.ArrayLike) -> FloatArray:
     """Return sin(u) / u, 1 at u = 0 (numpy's sinc is normalised by pi)."""
     return np.sinc(np.asarray(u, dtype=float) / np.pi)
 
 
-def wrap_angle(a):
+def wrap_angle(a: npt.ArrayLike) -> Floats:
     """Return ``a`` [rad] wrapped into [-pi, pi]; theta = pi and -pi are one bending plane."""
     return _out(np.remainder(np.asarray(a, dtype=float) + np.pi, 2.0 * np.pi) - np.pi)
 
 
-def g(phi):
+def g(phi: npt.ArrayLike) -> Floats:
     """Return (1 - cos phi) / phi, the left side of eq (8b), exact at phi = 0."""
     phi = np.asarray(phi, dtype=float)
     return _out(np.sin(phi / 2.0) * _sinc(phi / 2.0))
 
 
-def lengths_from_config(theta, phi, r):
+def lengths_from_config(theta: npt.ArrayLike, phi: npt.ArrayLike, r: float) -> FloatArray:
     """
     Return muscle length changes l_i = -r phi cos(2 pi (i - 1) / 3 - theta), eq (1).
 
     The result has shape ``(..., 3)`` (muscles 1, 2, 3); the three sum to 0.
     """
-    theta = np.asarray(theta, dtype=float)[..., None]
-    phi = np.asarray(phi, dtype=float)[..., None]
-    return -r * phi * np.cos(_MUSCLE_ANGLES - theta)
+    theta_ = np.asarray(theta, dtype=float)[..., None]
+    phi_ = np.asarray(phi, dtype=float)[..., None]
+    lengths: FloatArray = -r * phi_ * np.cos(_MUSCLE_ANGLES - theta_)
+    return lengths
 
 
-def config_from_lengths(l, r):  # noqa: E741 (the paper's symbol)
+def config_from_lengths(l: npt.ArrayLike,  # noqa: E741 (the paper's symbol)
+                        r: float) -> Tuple[Floats, Floats]:
     """
     Return (theta, phi) from muscle length changes ``l`` of shape (..., 3), eq (2).
 
@@ -82,7 +92,8 @@ def config_from_lengths(l, r):  # noqa: E741 (the paper's symbol)
     return _out(theta), _out(phi)
 
 
-def limb_point(theta, phi, L, xi=1.0):
+def limb_point(theta: npt.ArrayLike, phi: npt.ArrayLike, L: float,
+               xi: npt.ArrayLike = 1.0) -> FloatArray:
     """
     Return the centre-line point at ``xi`` in the limb base frame, eqs (4)-(6).
 
@@ -97,7 +108,8 @@ def limb_point(theta, phi, L, xi=1.0):
     return np.stack((radial * np.cos(theta), radial * np.sin(theta), z), axis=-1)
 
 
-def limb_transform(theta, phi, L, xi=1.0):
+def limb_transform(theta: npt.ArrayLike, phi: npt.ArrayLike, L: float,
+                   xi: npt.ArrayLike = 1.0) -> FloatArray:
     """
     Return the homogeneous transform T_j(q, xi) of eq (3), shape (..., 4, 4).
 
@@ -126,7 +138,7 @@ _TABLE_N = 4096
 _C_SAFE = 0.9 * G_MAX   # below this, table + two Newton steps reach 1e-12 rad
 
 
-def _newton(phi, c):
+def _newton(phi: FloatArray, c: FloatArray) -> Tuple[FloatArray, FloatArray]:
     """Return one Newton step of g(phi) = c from ``phi`` (phi > 0), and the step."""
     s, co = np.sin(0.5 * phi), np.cos(0.5 * phi)
     g_phi = 2.0 * s * s / phi
@@ -135,7 +147,7 @@ def _newton(phi, c):
 
 
 @lru_cache(maxsize=None)
-def _phi_table():
+def _phi_table() -> FloatArray:
     """Return phi at c = k G_MAX / N, k = 0..N+1, on the branch (0, PHI_STAR], by bisection."""
     c = np.minimum(np.arange(_TABLE_N + 2) * (G_MAX / _TABLE_N), G_MAX)
     lo, hi = np.zeros_like(c), np.full_like(c, PHI_STAR)
@@ -143,10 +155,11 @@ def _phi_table():
         mid = 0.5 * (lo + hi)
         below = g(mid) < c
         lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
+    table: FloatArray = 0.5 * (lo + hi)
+    return table
 
 
-def phi_from_radius(radius, L, clamp=False):
+def phi_from_radius(radius: npt.ArrayLike, L: float, clamp: bool = False) -> Floats:
     """
     Return the bending angle phi on (0, PHI_STAR] whose tip lies ``radius`` off-axis.
 
@@ -189,37 +202,44 @@ def phi_from_radius(radius, L, clamp=False):
     return _out(np.minimum(phi, PHI_STAR).reshape(shape))
 
 
-def limb_ik(x, y, L, clamp=False):
+def bending_direction(x: npt.ArrayLike, y: npt.ArrayLike) -> Floats:
+    """Return the bending direction theta = atan2(y, x) [rad] of a tip over (x, y), eq (8a)."""
+    return _out(np.arctan2(np.asarray(y, dtype=float), np.asarray(x, dtype=float)))
+
+
+def limb_ik(x: npt.ArrayLike, y: npt.ArrayLike, L: float,
+            clamp: bool = False) -> Tuple[Floats, Floats]:
     """
     Return (theta, phi) putting the limb tip over (x, y) in its base frame, eq (8).
 
-    theta = atan2(y, x) (eq 8a); phi from :func:`phi_from_radius` (eq 8b).
+    theta from :func:`bending_direction` (eq 8a); phi from :func:`phi_from_radius` (eq 8b).
     """
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
-    return _out(np.arctan2(y, x)), phi_from_radius(np.sqrt(x * x + y * y), L, clamp=clamp)
+    return bending_direction(x, y), phi_from_radius(np.sqrt(x * x + y * y), L, clamp=clamp)
 
 
-def rot_x(a):
+def rot_x(a: float) -> FloatArray:
     """Return the 3x3 rotation about X by ``a``."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def rot_y(a):
+def rot_y(a: float) -> FloatArray:
     """Return the 3x3 rotation about Y by ``a``."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def rot_z(a):
+def rot_z(a: float) -> FloatArray:
     """Return the 3x3 rotation about Z by ``a``."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 @lru_cache(maxsize=None)
-def _limb_rotations():
+def _limb_rotations() -> FloatArray:
+    """Return the read-only (4, 3, 3) limb placements of the corrected eq (9)."""
     base = [np.eye(3)] + [rot_z(2.0 * np.pi * (k - 2) / 3.0) @ rot_y(np.pi / 2.0 + DELTA)
                           for k in (2, 3, 4)]
     out = np.stack(base)
@@ -227,7 +247,7 @@ def _limb_rotations():
     return out
 
 
-def limb_rotations():
+def limb_rotations() -> FloatArray:
     """
     Return the four limb base orientations in the robot frame {O_R}, shape (4, 3, 3).
 
@@ -239,12 +259,13 @@ def limb_rotations():
     return _limb_rotations().copy()
 
 
-def limb_axes():
+def limb_axes() -> FloatArray:
     """Return the four limb axes (unit z of each base frame) in {O_R}, shape (4, 3)."""
     return _limb_rotations()[:, :, 2].copy()
 
 
-def base_transform(alpha, beta, gamma, x, y, z):
+def base_transform(alpha: float, beta: float, gamma: float,
+                   x: float, y: float, z: float) -> FloatArray:
     """
     Return T_b(q_b) of eq (10): Z-Y-X Euler angles (yaw alpha, pitch beta, roll gamma).
 
@@ -257,7 +278,8 @@ def base_transform(alpha, beta, gamma, x, y, z):
     return T
 
 
-def robot_centrelines(theta, phi, L, base=None, n=20):
+def robot_centrelines(theta: npt.ArrayLike, phi: npt.ArrayLike, L: float,
+                      base: Optional[npt.ArrayLike] = None, n: int = 20) -> FloatArray:
     """
     Return the centre lines of all four limbs in the world frame, shape (4, n, 3), eq (11).
 
@@ -268,11 +290,12 @@ def robot_centrelines(theta, phi, L, base=None, n=20):
     phi = np.asarray(phi, dtype=float).reshape(4, 1)
     xi = np.linspace(0.0, 1.0, n)
     local = limb_point(theta, phi, L, xi[None, :])               # (4, n, 3)
-    in_robot = np.einsum('kij,knj->kni', _limb_rotations(), local)
+    in_robot: FloatArray = np.einsum('kij,knj->kni', _limb_rotations(), local)
     if base is None:
         return in_robot
-    base = np.asarray(base, dtype=float)
-    return in_robot @ base[:3, :3].T + base[:3, 3]
+    T_b = np.asarray(base, dtype=float)
+    world: FloatArray = in_robot @ T_b[:3, :3].T + T_b[:3, 3]
+    return world
 
 
 @dataclass(frozen=True)
@@ -282,28 +305,29 @@ class Orientation:
 
     ``rotation`` takes the robot's physical frame to the canonical gait frame (it
     maps physical limb ``limb_of_role[j]``'s axis onto role j's axis).
-    ``limb_of_role[j]`` is the physical limb (1..4) that plays role ``ROLES[j]``;
+    ``limb_of_role[j]`` is the physical limb (1..4) that plays role
+    ``topology.ROLES[j]``;
     ``psi[j]`` is the turn about that limb's axis between its own base frame and the
     role's: a target (theta, phi) of role j is theta - psi[j], phi for the physical limb.
     """
 
     index: int
-    rotation: np.ndarray
-    limb_of_role: tuple
-    psi: tuple
+    rotation: FloatArray
+    limb_of_role: Tuple[int, ...]
+    psi: Tuple[float, ...]
 
     @property
-    def top_limb(self):
+    def top_limb(self) -> int:
         """Physical limb (1..4) on top, playing the body role."""
         return self.limb_of_role[0]
 
     @property
-    def front_limb(self):
+    def front_limb(self) -> int:
         """Physical limb (1..4) playing the front role (along +X, the travel direction)."""
         return self.limb_of_role[1]
 
     @property
-    def role_of_limb(self):
+    def role_of_limb(self) -> Tuple[int, ...]:
         """Role index (0..3) of each physical limb 1..4, as a tuple of four."""
         roles = [0] * 4
         for role, limb in enumerate(self.limb_of_role):
@@ -312,10 +336,11 @@ class Orientation:
 
 
 @lru_cache(maxsize=None)
-def _orientations():
+def _orientations() -> Tuple[Orientation, ...]:
+    """Return the 12 orientations, computed once (see :func:`orientations`)."""
     axes = limb_axes()
     placements = _limb_rotations()
-    found = []
+    found: list[Tuple[Tuple[int, ...], FloatArray, Tuple[float, ...]]] = []
     for perm in permutations(range(4)):
         # R takes physical limb perm[j]'s axis onto role j's axis: R A_perm = A_roles
         R = axes[:3].T @ np.linalg.inv(axes[list(perm[:3])].T)
@@ -335,17 +360,18 @@ def _orientations():
     return tuple(Orientation(i, R, perm, psi) for i, (perm, R, psi) in enumerate(found))
 
 
-def orientations():
+def orientations() -> Tuple[Orientation, ...]:
     """
     Return the 12 orientations, the tetrahedron's rotations computed from the model.
 
     Index 0 is the canonical one (limb 1 on top, limb 2 in front). Each maps limb
-    axes onto limb axes; see :class:`Orientation` (design 2.8).
+    axes onto limb axes; see :class:`Orientation`. The paper defines the one remap of
+    its topple by hand (Sec. V-E, Fig. 6); these are all 12.
     """
     return _orientations()
 
 
-def orientation_for(top_limb, front_limb=None):
+def orientation_for(top_limb: int, front_limb: Optional[int] = None) -> Orientation:
     """
     Return the orientation with ``top_limb`` on top and ``front_limb`` in front.
 
@@ -363,7 +389,7 @@ def orientation_for(top_limb, front_limb=None):
                      f'got {front_limb!r}')
 
 
-def top_limb_from_up(up):
+def top_limb_from_up(up: npt.ArrayLike) -> Tuple[int, FloatArray]:
     """
     Return the physical limb (1..4) whose axis is nearest ``up`` (robot frame), and cosines.
 

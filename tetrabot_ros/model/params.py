@@ -11,14 +11,26 @@ the nodes do; :func:`ros_arg_layers` and :func:`parameter_sources` tell which
 ``--params-file`` or ``-p`` arguments gave a node a parameter.
 """
 
+from __future__ import annotations
+
 import dataclasses
 import math
 import os
 from pathlib import Path
 import re
 import sys
+from typing import Any, Dict, Iterator, List, Mapping, Optional, Sequence, Tuple, Union
 
 import yaml
+
+#: A params file path.
+PathLike = Union[str, 'os.PathLike[str]']
+
+#: Sections of a params file: [(node key, {parameter: value})].
+Sections = List[Tuple[str, Dict[str, Any]]]
+
+#: Parameter layers of a command line: [(source, sections)].
+Layers = List[Tuple[str, Sections]]
 
 CONFIG_NAME = 'tetrabot.yaml'
 
@@ -34,27 +46,41 @@ class ParamError(ValueError):
     """A parameter file or value that cannot be used."""
 
 
+def _param(unit: str, description: str) -> Any:
+    """Return a ModelParams field with its unit and meaning (``field.metadata``)."""
+    return dataclasses.field(metadata={'unit': unit, 'description': description})
+
+
 @dataclasses.dataclass(frozen=True)
 class ModelParams:
-    """Every model parameter; see config/tetrabot.yaml for meanings and units."""
+    """
+    Every model parameter, with its unit and meaning in ``dataclasses.fields(...).metadata``.
 
-    limb_length: float
-    muscle_radius: float
-    gait_period_ticks: float
-    tick: float
-    rho_max: float
-    sigma_max: float
-    deadzone: float
-    rho_rate: float
-    pressure_gain_bar_per_m: float
-    pressure_offset_bar: float
-    pressure_min_bar: float
-    pressure_max_bar: float
-    max_step_bar: float
-    cog_shift_threshold: float
-    cog_shift_rho: float
+    These are the only statement of what each parameter means: the nodes' parameter
+    descriptors and the README's table are made from them.
+    """
 
-    def __post_init__(self):
+    limb_length: float = _param('m', 'L, effective limb length')
+    muscle_radius: float = _param('m', 'r, limb centre line to muscle anchor')
+    gait_period_ticks: float = _param('ticks', 'tau, gait period in control ticks')
+    tick: float = _param('s', 'control tick (0.01: 100 Hz); the gait period is tau * tick')
+    rho_max: float = _param('m', 'largest gait circle radius; at most the reach 0.72461 L '
+                                 '(eq 8)')
+    sigma_max: float = _param('m', 'sigma at full joystick deflection')
+    deadzone: float = _param('m', 'D_dz, joystick deadzone in sigma units; below sigma_max')
+    rho_rate: float = _param('m/s', "slew of each limb's gait radius in transitions")
+    pressure_gain_bar_per_m: float = _param('bar/m', 'pressure map gain: P = gain * l + '
+                                                     'offset')
+    pressure_offset_bar: float = _param('bar', 'pre-pressure of a straight limb')
+    pressure_min_bar: float = _param('bar', 'lowest pressure the gait commands')
+    pressure_max_bar: float = _param('bar', 'highest pressure the gait commands')
+    max_step_bar: float = _param('bar', 'largest pressure change of any muscle per tick')
+    cog_shift_threshold: float = _param('m', 'crawl radius above which the body limb leans '
+                                             'toward travel')
+    cog_shift_rho: float = _param('m', "how far the body limb's tip leans toward travel; at "
+                                       'most the reach 0.72461 L')
+
+    def __post_init__(self) -> None:
         """Check every value; raise ParamError naming the parameter and the fix."""
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
@@ -83,21 +109,21 @@ class ModelParams:
                                  f'{reach:.4f} m (0.72461 * limb_length)')
 
     @property
-    def period(self):
+    def period(self) -> float:
         """Gait period in seconds, tau * tick."""
         return self.gait_period_ticks * self.tick
 
-    def replace(self, **changes):
+    def replace(self, **changes: Any) -> ModelParams:
         """Return a copy with ``changes`` applied (and checked)."""
         return dataclasses.replace(self, **changes)
 
 
-def names():
+def names() -> Tuple[str, ...]:
     """Return the parameter names in file order."""
     return tuple(f.name for f in dataclasses.fields(ModelParams))
 
 
-def default_config_path():
+def default_config_path() -> Path:
     """
     Return the installed (or source-tree) config/tetrabot.yaml.
 
@@ -132,7 +158,7 @@ _HEX_FLOAT = re.compile(r'[+-]?0[xX]([0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]+)
 _YAML_INF_NAN = re.compile(r'[+-]?\.(inf|Inf|INF)|\.(nan|NaN|NAN)')
 
 
-def rcl_scalar(text):
+def rcl_scalar(text: str) -> Union[bool, int, float, str]:
     """
     Return a plain (unquoted) YAML scalar typed as rcl_yaml_param_parser types it.
 
@@ -151,9 +177,9 @@ def rcl_scalar(text):
     if _YAML_INF_NAN.fullmatch(text):
         return float(text.replace('.', ''))
     if _FLOAT.fullmatch(text) or _HEX_FLOAT.fullmatch(text):
-        value = float(text) if _FLOAT.fullmatch(text) else float.fromhex(text)
-        if not math.isinf(value) or 'inf' in text.lower():  # strtod overflow: a string
-            return value
+        number = float(text) if _FLOAT.fullmatch(text) else float.fromhex(text)
+        if not math.isinf(number) or 'inf' in text.lower():  # strtod overflow: a string
+            return number
     return text
 
 
@@ -163,7 +189,7 @@ class _RclLoader(yaml.SafeLoader):
     yaml_implicit_resolvers = {}
 
 
-def _construct_scalar(loader, node):
+def _construct_scalar(loader: yaml.SafeLoader, node: yaml.ScalarNode) -> Any:
     text = loader.construct_scalar(node)
     return text if node.style in ("'", '"') else rcl_scalar(text)
 
@@ -171,7 +197,7 @@ def _construct_scalar(loader, node):
 _RclLoader.add_constructor('tag:yaml.org,2002:str', _construct_scalar)
 
 
-def read_params_file(path):
+def read_params_file(path: PathLike) -> Dict[str, Any]:
     """Return the top-level mapping of a ROS params file; raise ParamError saying why not."""
     try:
         data = yaml.load(Path(path).read_text(), Loader=_RclLoader)
@@ -190,7 +216,7 @@ def read_params_file(path):
     return data
 
 
-def _flatten(values, prefix=''):
+def _flatten(values: Mapping[str, Any], prefix: str = '') -> Dict[str, Any]:
     """Return nested parameter mappings as {'a.b': value}, as ROS names them."""
     flat = {}
     for key, value in values.items():
@@ -202,7 +228,7 @@ def _flatten(values, prefix=''):
     return flat
 
 
-def params_file_sections(path, data=None):
+def params_file_sections(path: PathLike, data: Optional[Dict[str, Any]] = None) -> Sections:
     """
     Return [(node key, {parameter: value})] of a ROS params file, in file order.
 
@@ -210,7 +236,7 @@ def params_file_sections(path, data=None):
     ...}}`` is ``/robot1/gait_generator``); parameter groups are flattened to
     ``group.name``. A file without any ``ros__parameters`` section raises ParamError.
     """
-    def sections(mapping, prefix):
+    def sections(mapping: Mapping[str, Any], prefix: str) -> Iterator[Tuple[str, Dict[str, Any]]]:
         for key, value in mapping.items():
             if not isinstance(value, dict):
                 continue
@@ -230,7 +256,7 @@ def params_file_sections(path, data=None):
     return found
 
 
-def node_key_matches(key, fqn):
+def node_key_matches(key: str, fqn: str) -> bool:
     """
     Return whether params-file node ``key`` applies to the node named ``fqn``.
 
@@ -241,7 +267,7 @@ def node_key_matches(key, fqn):
     return re.fullmatch(key.replace('/*', r'(/\w+)'), fqn) is not None
 
 
-def ros_arg_layers(argv):
+def ros_arg_layers(argv: Sequence[str]) -> Layers:
     """
     Return the parameter layers of ``argv`` in command-line order: [(source, sections)].
 
@@ -250,7 +276,7 @@ def ros_arg_layers(argv):
     ``--ros-args`` (up to ``--``) count. An unreadable or malformed params file
     raises ParamError naming the file.
     """
-    layers = []
+    layers: Layers = []
     in_ros = False
     args = iter(argv)
     for arg in args:
@@ -277,7 +303,7 @@ def ros_arg_layers(argv):
     return layers
 
 
-def parameter_sources(layers, fqn, name):
+def parameter_sources(layers: Layers, fqn: str, name: str) -> List[Tuple[Any, str]]:
     """
     Return [(value, source)] of every layer that sets ``name`` for node ``fqn``; last wins.
 
@@ -286,7 +312,7 @@ def parameter_sources(layers, fqn, name):
     (so a ``/**`` value in a later file loses to an earlier ``/**/node`` key).
     An empty list sets nothing (rcl leaves the parameter unset, or as it was).
     """
-    entries = {}
+    entries: Dict[str, Dict[str, List[Tuple[Any, str]]]] = {}
     for source, sections in layers:
         for key, values in sections:
             entry = entries.setdefault(key if key.startswith('/') else '/' + key, {})
@@ -297,13 +323,13 @@ def parameter_sources(layers, fqn, name):
             if name in entry and node_key_matches(key, fqn) for found in entry[name]]
 
 
-def parameter_source(layers, fqn, name):
+def parameter_source(layers: Layers, fqn: str, name: str) -> Optional[Tuple[Any, str]]:
     """Return (value, source) of the layer whose value ``name`` gets for ``fqn``, or None."""
     found = parameter_sources(layers, fqn, name)
     return found[-1] if found else None
 
 
-def ros_type(value):
+def ros_type(value: Any) -> Optional[str]:
     """Return the ROS parameter type name of a params-file value ('double', ...) or None."""
     kinds = {bool: 'bool', int: 'integer', float: 'double', str: 'string'}
     if not isinstance(value, list):
@@ -312,7 +338,7 @@ def ros_type(value):
     return f'{types.pop()}_array' if len(types) == 1 and None not in types else None
 
 
-def read_mapping(path):
+def read_mapping(path: PathLike) -> Dict[str, Any]:
     """
     Return the model section of a params file: ``/**: ros__parameters`` or a plain mapping.
 
@@ -327,7 +353,7 @@ def read_mapping(path):
     return model[-1]
 
 
-def load_params(path=None, **overrides):
+def load_params(path: Optional[PathLike] = None, **overrides: Any) -> ModelParams:
     """Return :class:`ModelParams` from ``path`` (default: the installed file) and overrides."""
     path = Path(path) if path is not None else default_config_path()
     values = {k: v for k, v in read_mapping(path).items() if k not in ROS_NODE_PARAMETERS}

@@ -22,28 +22,13 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
 from sensor_msgs.msg import Joy
 
-from .lifecycle import ConfigError, declare_params, run_node
+from .lifecycle import ConfigError, run_node
 from .messages import COMMAND_QOS
+from .parameters import DAQ_JOYSTICK, declare_parameters, source_parameters
 from ..hardware import BackendError, BackendUnavailable
 from ..hardware.joystick import AxisCalibration, create_source, SOURCES
-from ..model.joystick import VOLTAGE_MARGIN_V
 
 AXES = ('x', 'y')
-PARAMS = {
-    'source': ('mock', 'sample source: nidaqmx or mock'),
-    'rate_hz': (50.0, 'publication rate, Hz', (0.1, 1000.0)),
-    'frame_id': ('joystick', 'header frame_id of the Joy messages'),
-    'margin_v': (VOLTAGE_MARGIN_V, 'volts a trimpot may read beyond centre_v +- span_v; a '
-                                   'sample farther out or NaN is refused, V', (0.0, 10.0)),
-    'diagnostics_rate_hz': (1.0, '/diagnostics publication rate, Hz', (0.01, 100.0)),
-}
-for _axis in AXES:
-    PARAMS.update({
-        f'{_axis}.centre_v': (3.0, f'{_axis} trimpot voltage at the centre, V', (-10.0, 10.0)),
-        f'{_axis}.span_v': (2.0, f'{_axis}: volts from the centre to full deflection',
-                            (0.001, 20.0)),
-        f'{_axis}.invert': (False, f'negate the {_axis} axis'),
-    })
 
 
 class DaqJoystickNode(Node):
@@ -51,14 +36,12 @@ class DaqJoystickNode(Node):
 
     def __init__(self):
         super().__init__('daq_joystick')
-        p = declare_params(self, PARAMS)
+        p = declare_parameters(self, DAQ_JOYSTICK)
         kind = p['source']
         if kind not in SOURCES:
             raise ConfigError(f'daq_joystick: source must be one of {", ".join(SOURCES)}')
         try:
-            options = declare_params(self, {
-                f'{kind}.{key}': (opt.default, opt.description)
-                for key, opt in SOURCES[kind].options.items()})
+            options = declare_parameters(self, source_parameters(kind))
             self.calibration = [
                 AxisCalibration(p[f'{a}.centre_v'], p[f'{a}.span_v'], p[f'{a}.invert'],
                                 p['margin_v'])

@@ -2,15 +2,15 @@
 Build and parse the 12-channel pressure messages (``pressure/command``, ``pressure/measured``).
 
 std_msgs/Float64MultiArray, values in pascals, physical channel order
-``3 * (limb - 1) + (muscle - 1)``, labelled layout ``limb`` (size 4, stride 12)
-x ``muscle`` (size 3, stride 3), ``data_offset = 0``. Also the QoS profiles that
-the command and latched topics of the graph share.
+``3 * (limb - 1) + (muscle - 1)``, labelled with ``interfaces.PRESSURE_LAYOUT``: ``limb``
+(size 4, stride 12) x ``muscle`` (size 3, stride 3), ``data_offset = 0``. Also the QoS
+profiles that the command and latched topics of the graph share.
 """
 
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
-from ..hardware.channels import CHANNELS, LIMBS, MUSCLES
+from ..interfaces import PRESSURE_LAYOUT
 
 #: Reliable, keep last 10: command and output topics (pressure/command, gait/command, ...).
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -18,14 +18,12 @@ COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-_SHAPE = [('limb', LIMBS, CHANNELS), ('muscle', MUSCLES, MUSCLES)]
-
 
 def pressure_layout():
     """Return the layout every pressure message carries."""
     return MultiArrayLayout(
         dim=[MultiArrayDimension(label=label, size=size, stride=stride)
-             for label, size, stride in _SHAPE],
+             for label, size, stride in PRESSURE_LAYOUT],
         data_offset=0)
 
 
@@ -52,7 +50,7 @@ def pressures_from_msg(msg):
     if layout.data_offset != 0:
         raise ValueError(f'layout data_offset is {layout.data_offset}, expected 0')
     if layout.dim:
-        shape = [(d.label, d.size, d.stride) for d in layout.dim]
-        if shape != _SHAPE:
+        shape = tuple((d.label, d.size, d.stride) for d in layout.dim)
+        if shape != PRESSURE_LAYOUT:
             raise ValueError(f'layout {shape} is not limb(4, stride 12) x muscle(3, stride 3)')
     return list(msg.data)

@@ -28,36 +28,15 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool, Float64MultiArray
 from std_srvs.srv import Trigger
 
-from .lifecycle import ConfigError, declare_params, run_node
+from .lifecycle import ConfigError, run_node
 from .messages import COMMAND_QOS, pressure_msg, pressures_from_msg
+from .parameters import backend_parameters, declare_parameters, PRESSURE_DRIVER
 from ..core.safety import DropCounter, Limits, Refused, State, Supervisor, TrackingMonitor
-from ..hardware import (backend_class, BackendError, BackendUnavailable, ChannelMap,
+from ..hardware import (BackendError, BackendUnavailable, ChannelMap,
                         create_backend, LinkLost, load_channel_map)
-from ..hardware.channels import channel_name, CHANNELS
 from ..model.pressure import bar_text, PA_PER_BAR
+from ..model.topology import channel_name, CHANNELS
 
-PARAMS = {
-    'backend': ('mock', 'regulator backend: mock, nidaqmx or can'),
-    'executor': ('events', 'rclpy executor: events (C++ EventsExecutor, about half the CPU '
-                           'per command) or single (SingleThreadedExecutor)'),
-    'channels_file': ('', 'channel map and scaling YAML (empty: built-in ITV3050 map, '
-                          'the same as config/channels.yaml)'),
-    'command_depth': (10, 'pressure/command queue depth (reliable); at least the command '
-                          'rate times the longest stall to ride out (10: 0.1 s at 100 Hz)',
-                      (1, 10000)),
-    'rate_hz': (50.0, 're-write rate of the last setpoints, Hz', (1.0, 1000.0)),
-    'min_pressure_bar': (0.0, 'lowest pressure a command may ask for, bar', (0.0, 9.0)),
-    'max_pressure_bar': (3.0, 'highest pressure a command may ask for, bar', (0.0, 9.0)),
-    'slew_rate_bar_per_s': (10.0, 'largest setpoint change per channel, bar/s', (0.001, 1e6)),
-    'command_timeout': (0.5, 'commands older than this drive to the safe pressure, s',
-                        (0.001, 3600.0)),
-    'safe_pressure_bar': (0.5, 'safe pressure (0.5 bar pre-pressure; 0 vents), bar', (0.0, 9.0)),
-    'max_write_errors': (5, 'consecutive failed writes that count as a lost backend', (1, 1000)),
-    'diagnostics_rate_hz': (1.0, '/diagnostics publication rate, Hz', (0.01, 100.0)),
-    'tracking_tolerance_bar': (0.3, 'a channel measured further than this from its setpoint, '
-                                    'bar, ...', (0.0, 9.0)),
-    'tracking_timeout': (1.0, '... for longer than this, s, is reported stuck', (0.0, 3600.0)),
-}
 _LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
           'error': DiagnosticStatus.ERROR, 'stale': DiagnosticStatus.STALE}
 STUCK_LOG_PERIOD_S = 5.0
@@ -87,7 +66,7 @@ class PressureDriverNode(Node):
 
     def __init__(self):
         super().__init__('pressure_driver')
-        p = declare_params(self, PARAMS)
+        p = declare_parameters(self, PRESSURE_DRIVER)
         try:
             if p['executor'] not in ('events', 'single'):
                 raise ValueError(f'executor must be events or single, not {p["executor"]!r}')
@@ -101,9 +80,7 @@ class PressureDriverNode(Node):
                                             p['tracking_timeout'])
             channel_map = (load_channel_map(p['channels_file']) if p['channels_file']
                            else ChannelMap.default())
-            options = declare_params(self, {
-                f'{p["backend"]}.{key}': (opt.default, opt.description)
-                for key, opt in backend_class(p['backend']).options.items()})
+            options = declare_parameters(self, backend_parameters(p['backend']))
             options = {key.split('.', 1)[1]: value for key, value in options.items()}
             self.backend = create_backend(p['backend'], channel_map, **options)
         except (ValueError, BackendUnavailable) as err:

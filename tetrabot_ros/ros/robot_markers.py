@@ -12,11 +12,9 @@ Publishes:
                   the model's FK (eqs 4-6, 9); ns 'body': a sphere at the centre (id 0);
                   ns 'tips': a sphere at each tip (ids 1..4). Frame: frame_id, the robot
                   frame {O_R} (x forward, y left, z along limb 1), metres.
-ROS parameters (read-only; a wrong type or value stops the node with [FATAL], exit 2):
-  frame_id      string  'base_link'  frame of the markers
-  points        int     20           points per centre line, 2..1000
-  limb_width    double  0.04         line width [m] (the limbs' 40 mm diameter), 0.001..1
-  model parameters (config/tetrabot.yaml): limb_length L [m] is used
+Parameters (read-only; a wrong type or value stops the node with [FATAL], exit 2):
+  frame_id, points, limb_width (tetrabot_ros.ros.parameters.ROBOT_MARKERS, README) and
+  the model's (config/tetrabot.yaml), of which limb_length L [m] is used
 """
 
 import sys
@@ -26,15 +24,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from visualization_msgs.msg import Marker, MarkerArray
 
-from .lifecycle import declare_model_parameters, declare_params, run_node
+from .lifecycle import run_node
 from .messages import COMMAND_QOS
+from .parameters import declare_model_parameters, declare_parameters, ROBOT_MARKERS
 from ..model.kinematics import robot_centrelines
-
-PARAMS = {  # name: (default, description[, (low, high)])
-    'frame_id': ('base_link', 'marker frame'),
-    'points': (20, 'points per centre line', (2, 1000)),
-    'limb_width': (0.04, 'line width [m]', (0.001, 1.0)),
-}
 
 LIMB_COLOURS = ((0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16))
 
@@ -57,7 +50,7 @@ class RobotMarkersNode(Node):
         """Declare parameters and wire the topics."""
         super().__init__('robot_markers')
         self.limb_length = declare_model_parameters(self).limb_length
-        p = declare_params(self, PARAMS)
+        p = declare_parameters(self, ROBOT_MARKERS)
         self.frame_id, self.points, self.width = p['frame_id'], p['points'], p['limb_width']
         self.pub = self.create_publisher(MarkerArray, 'robot_markers', 1)
         self.create_subscription(JointState, 'limb_states', self._on_limbs, COMMAND_QOS)

@@ -26,44 +26,25 @@ usage: stereo_depth --ros-args --params-file config/stereo.yaml [-p camera:=ster
 import sys
 
 import cv2
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
-from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
-                              ParameterUninitializedException)
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, Range, RegionOfInterest
 from std_msgs.msg import String
 from stereo_msgs.msg import DisparityImage
 
-from .lifecycle import ConfigError, run_node, wrong_type
+from .lifecycle import ConfigError, run_node
 from .messages import LATCHED_QOS
+from .parameters import declare_parameters, RANGE_FIELDS, stereo_depth_parameters
+from ..model.topology import ROLES
 from ..vision.camera_info import CameraCalibration
-from ..vision.camera_select import camera_for_orientation, check_camera_limbs, ROLES
+from ..vision.camera_select import camera_for_orientation, check_camera_limbs
 from ..vision.depth import MatcherParams, RangeParams, RANGES, StereoDepth
 from ..vision.frames import image_array, image_fields, to_mono8
 from ..vision.stereo_model import StereoModel
 from ..vision.sync import ExactSync
 
-MATCHER_DEFAULTS = MatcherParams()
-RANGE_SPECS = {  # parameter: (RangeParams field, default, low, high, description)
-    'range_roi_width': ('roi_width', 0.3, 0.01, 1.0, 'width of the central range region, '
-                                                     'fraction of the image'),
-    'range_roi_height': ('roi_height', 0.3, 0.01, 1.0, 'height of the central range region, '
-                                                       'fraction of the image'),
-    'range_percentile': ('percentile', 5.0, 0.0, 100.0, "percentile of the region's depths "
-                                                        'reported as the obstacle range'),
-    'range_max': ('max_range', 4.0, 0.01, 1000.0, 'farthest obstacle range reported, m'),
-    'range_min_valid': ('min_valid', 0.05, 0.001, 1.0, 'fraction of the region that must '
-                                                       'have depth for a range'),
-}
-OTHER_SPECS = {  # parameter: (default, description[, (from, to, step)])
-    'camera': ('stereo', 'image-topic prefix of the input camera (CAMERA/left/image_raw, ...)'),
-    'follow_orientation': (False, "choose the camera from the gait generator's orientation"),
-    'follow_role': ('front', 'role (' + ', '.join(ROLES) + ') whose limb camera to follow'),
-    'queue_size': (5, 'incomplete stamp sets kept while pairing left and right', (1, 100, 1)),
-}
 SENSOR_QOS = qos_profile_sensor_data
 
 
@@ -86,16 +67,7 @@ class StereoDepthNode(Node):
     def __init__(self):
         super().__init__('stereo_depth')
         self.depth = None
-        for name, (low, high, step, description) in RANGES.items():
-            self._declare(name, getattr(MATCHER_DEFAULTS, name), description, (low, high, step))
-        self._declare('full_dp', False, 'Run the full variant of the algorithm (Semi-Global '
-                      'Block Matching only)')
-        for name, (_, default, low, high, description) in RANGE_SPECS.items():
-            self._declare(name, default, description, (low, high, 0.0))
-        for name, (default, description, *bounds) in OTHER_SPECS.items():
-            self._declare(name, default, description, *bounds, read_only=(name == 'queue_size'))
-        self.declare_parameter('camera_limbs', Parameter.Type.STRING_ARRAY, ParameterDescriptor(
-            description='image-topic prefix of the camera on each limb 1..4 (empty: none)'))
+        declare_parameters(self, stereo_depth_parameters())
         try:
             self.params, self.range_params = self._configure({})
         except ValueError as err:
@@ -119,25 +91,6 @@ class StereoDepthNode(Node):
 
     # Parameters ---------------------------------------------------------------------------
 
-    def _declare(self, name, default, description, bounds=None, read_only=False):
-        descriptor = ParameterDescriptor(description=description, read_only=read_only)
-        if bounds and isinstance(default, float):
-            descriptor.floating_point_range = [FloatingPointRange(
-                from_value=float(bounds[0]), to_value=float(bounds[1]), step=float(bounds[2]))]
-        elif bounds:
-            descriptor.integer_range = [IntegerRange(
-                from_value=bounds[0], to_value=bounds[1], step=bounds[2])]
-        try:
-            self.declare_parameter(name, default, descriptor)
-        except InvalidParameterTypeException:
-            raise ConfigError(wrong_type(self, name, default) or
-                              f'stereo_depth: parameter {name} must be of type '
-                              f'{type(default).__name__} (e.g. {default!r})') from None
-        except InvalidParameterValueException:
-            raise ConfigError(f'stereo_depth: parameter {name} must lie in '
-                              f'[{bounds[0]}, {bounds[1]}]' +
-                              (f' in steps of {bounds[2]}' if bounds[2] else '')) from None
-
     def _value(self, name, changes=None):
         if changes and name in changes:
             return changes[name]
@@ -156,7 +109,7 @@ class StereoDepthNode(Node):
         matcher = MatcherParams(**{name: self._value(name, changes)
                                    for name in (*RANGES, 'full_dp')})
         ranges = RangeParams(**{field: self._value(name, changes)
-                                for name, (field, *_) in RANGE_SPECS.items()})
+                                for name, field in RANGE_FIELDS.items()})
         if self._value('follow_role', changes) not in ROLES:
             raise ValueError(f'follow_role must be one of {", ".join(ROLES)}')
         if not str(self._value('camera', changes)).strip():

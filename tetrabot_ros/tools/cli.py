@@ -1,22 +1,31 @@
 """
-The ``tetrabot`` command: one subcommand per module in ``SUBCOMMANDS``.
+The ``tetrabot`` command: one subcommand per module of :mod:`tetrabot_ros.tools.commands`.
 
-Each listed module defines ``register(subparsers)``, which adds its parser and
-sets ``func`` (called with the parsed arguments; its return value is the exit
-status). Modules are imported only to register, so keep their top level light.
+Every subcommand module follows one convention:
+
+- its docstring starts with the line "``tetrabot NAME``: what it does."; that is the
+  subcommand's help in ``tetrabot --help``, the paragraphs after it its description;
+- ``add_arguments(parser)`` adds its options;
+- ``run(args)`` does the work and returns the exit status.
+
+The modules are imported to build the parser, so their top level imports nothing
+heavy (no rclpy, numpy, OpenCV): ``--help`` works without ROS. What ``run`` needs it
+imports itself; the ROS side lives in :mod:`tetrabot_ros.ros`.
 """
 
 import argparse
 import importlib
 import sys
 
-SUBCOMMANDS = (
-    'tetrabot_ros.tools.gait_cli',
-    'tetrabot_ros.tools.calibrate',
-    'tetrabot_ros.ros.bag_cli',
-    'tetrabot_ros.tools.demo',
-    'tetrabot_ros.tools.offline_cli',
-)
+#: The subcommands, in the order ``tetrabot --help`` lists them.
+SUBCOMMANDS = ('demo', 'gait', 'offline', 'record', 'replay', 'calibrate', 'twin')
+
+
+def describe(module):
+    """Return (help, description) of a subcommand module, from its docstring."""
+    summary, _, details = module.__doc__.strip().partition('\n\n')
+    summary = ' '.join(summary.split()).partition(': ')[2].rstrip('.')
+    return summary, ' '.join(details.split()) or summary
 
 
 def build_parser():
@@ -25,7 +34,11 @@ def build_parser():
         prog='tetrabot', description='Soft tetrahedral robot: model, tools and demos.')
     subparsers = parser.add_subparsers(dest='command', metavar='COMMAND')
     for name in SUBCOMMANDS:
-        importlib.import_module(name).register(subparsers)
+        module = importlib.import_module(f'{__package__}.commands.{name}')
+        summary, description = describe(module)
+        sub = subparsers.add_parser(name, help=summary, description=description)
+        module.add_arguments(sub)
+        sub.set_defaults(func=module.run)
     return parser
 
 

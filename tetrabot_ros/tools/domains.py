@@ -10,6 +10,8 @@ Discovery stays on loopback.
 import contextlib
 import os
 
+from ..install_hint import install_line
+
 
 @contextlib.contextmanager
 def reserved_domain():
@@ -17,9 +19,8 @@ def reserved_domain():
     try:
         from domain_coordinator import domain_id
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise RuntimeError('domain_coordinator is missing: apt install '
-                           'ros-jazzy-domain-coordinator (lab PC) or pip install '
-                           'ros-jazzy-domain-coordinator (virtualenv)') from err
+        raise RuntimeError('domain_coordinator is not installed: install it with '
+                           f'{install_line("ros", "domain_coordinator")}') from err
     with domain_id() as domain:
         yield domain
 

@@ -10,8 +10,9 @@ the clock the faults are timed with. :func:`run_case` injects one :class:`Case`,
 judges it against ``config/driver.yaml`` and repairs the graph (restarts what it
 killed, as the launch file's respawn does for the driver).
 
-No rclpy here: the rogue publisher of the flood cases is this module run as a child,
-``python -m tetrabot_ros.tools.faults flood ...``, which imports rclpy in that process only.
+Every process is started by :func:`tetrabot_ros.tools.graph.processes.start` (it dies
+with us). No rclpy here: the rogue publisher of the flood cases is
+:mod:`tetrabot_ros.ros.flood`, run as a child.
 """
 
 from dataclasses import dataclass, field
@@ -29,7 +30,7 @@ import numpy as np
 import yaml
 
 from . import graph
-from .processes import executable, stop_processes
+from .graph.processes import executable, start, stop_processes, wait_for
 from ..core.safety import Limits
 from ..hardware.mock import read_record
 from ..model.params import default_config_path
@@ -239,10 +240,7 @@ class Graph:
                     {f'/**/{member}': {'ros__parameters': dict(params)}}))
             argv = [executable(member), *graph.ros_args(files, self.namespace)]
         log = self.dir / f'{member}-{self._started}.log'
-        with open(log, 'wb') as out:
-            self.procs[member] = subprocess.Popen(
-                argv, env=self.env, stdout=out, stderr=subprocess.STDOUT,
-                start_new_session=True)
+        self.procs[member] = start(argv, log=log, env=self.env)
         self._logs[member] = log
         return self.procs[member]
 
@@ -322,16 +320,6 @@ def catches(pid, sig):
     return bool(mask and int(mask.group(1), 16) >> (int(sig) - 1) & 1)
 
 
-def wait_for(condition, timeout, poll=0.02):
-    """Poll ``condition()`` until true or ``timeout`` s; return its last value."""
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if condition():
-            return True
-        time.sleep(poll)
-    return bool(condition())
-
-
 # --- judging -------------------------------------------------------------------------
 
 def _is_safe(pa, limits):
@@ -384,20 +372,33 @@ def check_writes(outcome, t, pa, limits):
 
 # --- the faults ----------------------------------------------------------------------
 
-def flood(env, namespace, topic, payload, rate=FLOOD_HZ, seconds=FLOOD_S, timeout=30.0,
-          subscribers=2):
+def flood(g, topic, payload, rate=FLOOD_HZ, seconds=FLOOD_S, timeout=30.0, subscribers=2):
     """
-    Run the rogue publisher in a child; return its report {start, end, sent}.
+    Run the rogue publisher (:mod:`tetrabot_ros.ros.flood`) on graph ``g``; return its report.
 
-    It floods once it matched ``subscribers`` (the node under attack and the recorder).
+    The report is {start, end, sent}. It floods once it matched ``subscribers`` (the
+    node under attack and the recorder).
     """
-    argv = [sys.executable, '-m', 'tetrabot_ros.tools.faults', 'flood', f'/{namespace}/{topic}',
-            payload, '--rate', str(rate), '--seconds', str(seconds),
-            '--subscribers', str(subscribers)]
-    res = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=timeout)
-    if res.returncode != 0:
-        raise RuntimeError(f'the rogue publisher failed: {res.stderr[-2000:]}')
-    return json.loads(res.stdout.strip().splitlines()[-1])
+    from ..ros.flood import REPORT_PREFIX
+
+    g._started += 1
+    log = g.dir / f'flood-{g._started}.log'
+    argv = [sys.executable, '-m', 'tetrabot_ros.ros.flood', f'/{g.namespace}/{topic}', payload,
+            '--rate', str(rate), '--seconds', str(seconds), '--subscribers', str(subscribers),
+            '--value', str(ROGUE_PA), '--axes', *map(str, ROGUE_JOY[0]),
+            '--buttons', *map(str, ROGUE_JOY[1])]
+    proc = start(argv, log=log, env=g.env)
+    try:
+        status = proc.wait(timeout)
+    except subprocess.TimeoutExpired:
+        stop_processes([proc])
+        raise RuntimeError(f'the rogue publisher still runs after {timeout:g} s; see {log}')
+    text = log.read_text(errors='replace')
+    reports = [line[len(REPORT_PREFIX):] for line in text.splitlines()
+               if line.startswith(REPORT_PREFIX)]
+    if status != 0 or not reports:
+        raise RuntimeError(f'the rogue publisher failed ({status}): {text[-2000:]}')
+    return json.loads(reports[-1])
 
 
 def run_case(g, case):
@@ -569,7 +570,7 @@ def _judge_bag(g, case, out, t_fault):
 
 
 def _judge_flood(g, case, out, bound):
-    report = flood(g.env, g.namespace, case.target, case.payload)
+    report = flood(g, case.target, case.payload)
     start, end = report['start'], report['end']
     out.notes.append(f'{report["sent"]} messages in {end - start:.2f} s '
                      f'({report["sent"] / max(end - start, 1e-9):.0f} Hz)')
@@ -598,63 +599,3 @@ def _repair(g, case):
     for member in g.dead():
         g.start(member)
     g.wait_ready(since)
-
-
-# --- the rogue publisher (a child process: rclpy only here) ---------------------------
-
-def _flood_main(argv):
-    """Publish rogue messages on a topic at a rate for a while; print a JSON report."""
-    import argparse
-
-    import rclpy
-    from rclpy.qos import QoSProfile, ReliabilityPolicy
-    from sensor_msgs.msg import Joy
-    from std_msgs.msg import Float64MultiArray
-
-    from ..ros.messages import pressure_msg
-
-    parser = argparse.ArgumentParser(prog='python -m tetrabot_ros.tools.faults flood')
-    parser.add_argument('topic')
-    parser.add_argument('payload', choices=('valid', 'nan', 'length', 'joy'))
-    parser.add_argument('--rate', type=float, default=FLOOD_HZ)
-    parser.add_argument('--seconds', type=float, default=FLOOD_S)
-    parser.add_argument('--subscribers', type=int, default=1)
-    args = parser.parse_args(argv)
-    if args.payload == 'joy':
-        msg_type, msg = Joy, Joy(axes=ROGUE_JOY[0], buttons=ROGUE_JOY[1])
-    else:
-        msg_type = Float64MultiArray
-        msg = pressure_msg(np.full(12, ROGUE_PA))
-        if args.payload == 'nan':
-            msg.data = [float('nan')] * 12
-        elif args.payload == 'length':
-            msg.data = [ROGUE_PA] * 11
-    rclpy.init()
-    node = rclpy.create_node('rogue')
-    pub = node.create_publisher(msg_type, args.topic, QoSProfile(
-        depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    deadline = time.monotonic() + 20.0
-    while pub.get_subscription_count() < args.subscribers and time.monotonic() < deadline:
-        time.sleep(0.01)
-    if pub.get_subscription_count() < args.subscribers:
-        print(f'{pub.get_subscription_count()} subscribers on {args.topic}, expected '
-              f'{args.subscribers}', file=sys.stderr)
-        return 1
-    count = int(args.rate * args.seconds)
-    start = time.monotonic()
-    for i in range(count):
-        due = start + i / args.rate
-        while time.monotonic() < due:
-            pass
-        pub.publish(msg)
-    end = time.monotonic()
-    node.destroy_node()
-    rclpy.try_shutdown()
-    print(json.dumps({'start': start, 'end': end, 'sent': count}), flush=True)
-    return 0
-
-
-if __name__ == '__main__':
-    if sys.argv[1:2] != ['flood']:
-        sys.exit('usage: python -m tetrabot_ros.tools.faults flood TOPIC PAYLOAD [--rate HZ]')
-    sys.exit(_flood_main(sys.argv[2:]))

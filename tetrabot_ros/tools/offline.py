@@ -1,19 +1,18 @@
 """
 Offline mode: a bag's joystick inputs straight into the teleop core and the gait, no DDS.
 
-Pure Python (no rclpy; bag I/O needs the ``bag`` extra). It drives the core objects
-the nodes are built on, in the order the nodes call them:
+Pure Python (no rclpy; bag I/O needs the ``bag`` extra). It drives the two cores the
+nodes are thin drivers of, as the nodes do:
 
-* ``joystick_mapper``: :class:`~tetrabot_ros.core.teleop.JoyMapper` turns each ``joy``
+* ``joystick_mapper``: :class:`~tetrabot_ros.core.mapper.JoyMapper` turns each ``joy``
   message (at its log time) into a ``gait/command`` (stamped with the Joy's stamp) and
   button actions; its staleness check runs before every input and every tick.
-* ``gait_generator``: the command goes to a :class:`~tetrabot_ros.core.teleop.CommandSelector`;
-  ``remap_next`` and the top-limb buttons request an orientation
-  (:func:`~tetrabot_ros.core.teleop.next_orientation`), ``self_correct`` starts a
-  :class:`~tetrabot_ros.core.teleop.SelfCorrection` (no IMU offline); at each tick
-  the selected command steps the :class:`~tetrabot_ros.model.gait.Gait` and the outputs are
-  built with :func:`~tetrabot_ros.core.teleop.limb_positions` and
-  :func:`~tetrabot_ros.core.teleop.state_values`, as the node publishes them.
+* ``gait_generator``: :class:`~tetrabot_ros.core.generator.Generator` takes the command;
+  ``remap_next`` and the top-limb buttons request an orientation, ``self_correct``
+  starts a self-correction (no IMU offline); each tick steps it, and what it returns
+  is what the node publishes.
+
+The parameters' defaults are the nodes' tables (tetrabot_ros/ros/parameters.py).
 
 Tick times: ``t_k = t_0 + k * tick`` (integer nanoseconds, ``tick`` of the model, t_0 the
 log time of the first input) until ``tail`` s after the last input; an input at or
@@ -29,37 +28,37 @@ live recording against an offline one with timing tolerances (see the README,
 "Regression bags and offline mode").
 """
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 import fnmatch
 import json
 
 import numpy as np
 
-from ..core import teleop
-from ..hardware.channels import CHANNELS, LIMBS, MUSCLES
+from ..bag.decode import read_messages
+from ..core.commands import MalformedInput
+from ..core.generator import Generator, GeneratorConfig
+from ..core.mapper import JoyMapper
+from ..interfaces import COMMAND_NAMES, LIMB_STATE_NAMES, MODES, PRESSURE_LAYOUT, \
+    stamp_seconds, STATE_NAMES, Topic
 from ..model.gait import Gait, GaitCommand, Mode
-from ..model.kinematics import lengths_from_config, orientation_for, orientations, wrap_angle
+from ..model.kinematics import lengths_from_config, orientations, wrap_angle
 from ..model.params import ModelParams, names, ParamError, read_params_file
 from ..model.pressure import PA_PER_BAR, PressureMap
+from ..model.topology import CHANNELS
+from ..ros.parameters import GAIT_GENERATOR, JOYSTICK_MAPPER
 
-#: Defaults of the parameters the offline mode uses, as the nodes declare them.
-MAPPER_DEFAULTS = dict({f.name: f.default for f in fields(teleop.JoyMap)}, joy_timeout=0.5)
-GENERATOR_DEFAULTS = {
-    'command_timeout': 0.5, 'top_limb': 1, 'front_limb': 2, 'self_correct_rho': 0.08,
-    'self_correct_duration': 3.0, 'self_correct_timeout': 15.0,
-    'self_correct_tolerance': 0.35, 'self_correct_direction': 'right'}
-
-#: Layout of ``pressure/command`` (tetrabot_ros/ros/messages.py): limb x muscle.
-PRESSURE_SHAPE = (('limb', LIMBS, CHANNELS), ('muscle', MUSCLES, MUSCLES))
+#: Defaults of the nodes' parameters (their tables).
+MAPPER_DEFAULTS = {row.name: row.default for row in JOYSTICK_MAPPER}
+GENERATOR_DEFAULTS = {row.name: row.default for row in GAIT_GENERATOR}
 
 #: Output topics (relative to the namespace) and their types.
 OUTPUT_TOPICS = {
-    'pressure/command': 'std_msgs/msg/Float64MultiArray',
-    'limb_states': 'sensor_msgs/msg/JointState',
-    'gait/state': 'sensor_msgs/msg/JointState',
-    'gait/command': 'sensor_msgs/msg/JointState',
-    'orientation': 'std_msgs/msg/String',
-    'estop': 'std_msgs/msg/Bool',
+    Topic.PRESSURE_COMMAND: 'std_msgs/msg/Float64MultiArray',
+    Topic.LIMB_STATES: 'sensor_msgs/msg/JointState',
+    Topic.GAIT_STATE: 'sensor_msgs/msg/JointState',
+    Topic.GAIT_COMMAND: 'sensor_msgs/msg/JointState',
+    Topic.ORIENTATION: 'std_msgs/msg/String',
+    Topic.ESTOP: 'std_msgs/msg/Bool',
 }
 
 JOY_TYPE = 'sensor_msgs/msg/Joy'
@@ -143,39 +142,6 @@ class JoyInput:
     buttons: tuple
 
 
-def decoders(reader):
-    """Return {topic: decode(bytes) -> message} for every topic of a BagReader with a schema."""
-    from ..bag import require_extra
-
-    require_extra('mcap_ros2')
-    from mcap_ros2._dynamic import generate_dynamic
-
-    out = {}
-    for name, info in reader.topics.items():
-        if info.definition:
-            out[name] = generate_dynamic(info.msg_type, info.definition)[info.msg_type]
-    return out
-
-
-def read_messages(path, topics=None, publish_time=False):
-    """
-    Return {topic: [(log time ns, decoded message), ...]} of a bag (mcap-ros2-support).
-
-    With ``publish_time`` the items are (log time, publish time, message).
-    """
-    from ..bag import open_bag
-
-    reader = open_bag(path)
-    decode = decoders(reader)
-    out = {}
-    for topic, _, data, log_ns, publish_ns in reader.messages(topics=topics):
-        item = (log_ns, publish_ns) if publish_time else (log_ns,)
-        out.setdefault(topic, []).append(item + (decode[topic](data),))
-    if reader.problems:
-        raise ValueError(f'{path}: ' + '; '.join(str(p) for p in reader.problems))
-    return out
-
-
 def joy_topic(path):
     """Return the one sensor_msgs/Joy topic of a bag (ValueError if none or several)."""
     from ..bag import open_bag
@@ -211,7 +177,7 @@ class OfflineOutputs:
 
     def column(self, name):
         """Return one gait/state value over time."""
-        return self.state[:, teleop.STATE_NAMES.index(name)]
+        return self.state[:, STATE_NAMES.index(name)]
 
 
 def tick_times(joys, tick, tail=1.0):
@@ -232,45 +198,27 @@ def run_offline(joys, config, ticks_ns=None, tail=1.0):
     joys = sorted(joys, key=lambda j: j.t_ns)
     ticks = tick_times(joys, config.model.tick, tail) if ticks_ns is None else \
         np.asarray(ticks_ns, dtype=np.int64)
-    m, g = config.mapper, config.generator
-    joymap = teleop.JoyMap(**{k: m[k] for k in MAPPER_DEFAULTS if k != 'joy_timeout'})
-    mapper = teleop.JoyMapper(joymap, config.model, m['joy_timeout'])
-    requested = orientation_for(g['top_limb'], g['front_limb'])
-    gait = Gait(config.model, requested)
-    selector = teleop.CommandSelector(g['command_timeout'])
-    correction = teleop.SelfCorrection(
-        g['self_correct_rho'], g['self_correct_duration'], g['self_correct_timeout'],
-        g['self_correct_tolerance'],
-        Mode.TURN_LEFT if g['self_correct_direction'] == 'left' else Mode.TURN_RIGHT)
+    mapper = JoyMapper.from_parameters(config.mapper, config.model)
+    generator = Generator(config.model, GeneratorConfig.from_parameters(config.generator))
     out = OfflineOutputs(ticks, np.empty((len(ticks), CHANNELS)),
-                         np.empty((len(ticks), len(teleop.LIMB_STATE_NAMES))),
-                         np.empty((len(ticks), len(teleop.STATE_NAMES))))
-    stamps = {}
-    state = {'requested': requested, 'published': None}
+                         np.empty((len(ticks), len(LIMB_STATE_NAMES))),
+                         np.empty((len(ticks), len(STATE_NAMES))))
 
     def publish(command, t_ns, stamp_ns):
         out.commands.append((t_ns, stamp_ns, command.values()))
-        # gait_generator._on_command / _offer
-        if selector.offer(command, 'joy', t_ns * 1e-9):
-            stamps['joy'] = (stamp_ns // 10**9) + (stamp_ns % 10**9) * 1e-9
-
-    def request(o):
-        # gait_generator._post_set: a new orientation starts a remap
-        if o.index != state['requested'].index:
-            state['requested'] = o
-            gait.set_orientation(o)
+        generator.offer(command, 'joy', t_ns * 1e-9,
+                        stamp_seconds(stamp_ns // 10**9, stamp_ns % 10**9))
 
     def act(action, t_ns):
+        # the mapper's service calls and parameter sets on the generator
         if action == 'estop':
             out.estops.append(t_ns)
         elif action == 'remap_next':
-            request(teleop.next_orientation(state['requested']))
+            generator.request(generator.next_orientation())
         elif action == 'self_correct':
-            if correction.start(t_ns * 1e-9, None)[0]:
-                selector.correction = correction
+            generator.self_correct(t_ns * 1e-9)
         else:
-            _, limb = action
-            request(teleop.orientation_keeping_front(limb, state['requested'].front_limb))
+            generator.request(generator.keeping_front(action[1]))
 
     def check_stale(t_ns):
         command = mapper.check_stale(t_ns * 1e-9)
@@ -286,25 +234,19 @@ def run_offline(joys, config, ticks_ns=None, tail=1.0):
             check_stale(joy.t_ns)
             try:
                 result = mapper.on_joy(joy.axes, joy.buttons, joy.t_ns * 1e-9)
-            except teleop.MalformedInput:
+            except MalformedInput:
                 continue
             if result.command is not None:
                 publish(result.command, joy.t_ns, joy.stamp_ns or joy.t_ns)
             for action in result.actions:
                 act(action, joy.t_ns)
         check_stale(t_ns)
-        # gait_generator._step
-        t = t_ns * 1e-9
-        command, source = selector.select(t, None)
-        step = gait.step(t, command.gait)
-        out.pressure_pa[k] = step.pressures * PA_PER_BAR
-        out.limbs[k] = teleop.limb_positions(step)
-        out.state[k] = teleop.state_values(step, gait, state['requested'], correction.active,
-                                           selector.estop_source is not None,
-                                           stamps.get(source, 0.0))
-        if gait.orientation is not state['published']:
-            out.orientations.append((t_ns, teleop.orientation_json(gait.orientation)))
-            state['published'] = gait.orientation
+        step = generator.step(t_ns * 1e-9)
+        out.pressure_pa[k] = step.pressures_pa
+        out.limbs[k] = step.limb_positions
+        out.state[k] = step.state
+        if step.orientation is not None:
+            out.orientations.append((t_ns, step.orientation))
     return out
 
 
@@ -338,7 +280,7 @@ def _joints(names_, values, stamp_ns):
 def pressure_message(values_pa):
     """Return the ``pressure/command`` message (dict) of 12 pressures [Pa]."""
     return {'layout': {'dim': [{'label': label, 'size': size, 'stride': stride}
-                               for label, size, stride in PRESSURE_SHAPE], 'data_offset': 0},
+                               for label, size, stride in PRESSURE_LAYOUT], 'data_offset': 0},
             'data': [float(v) for v in values_pa]}
 
 
@@ -354,10 +296,10 @@ def write_outputs(outputs, path, namespace='', compression='zstd', custom_data=N
     for k, t in enumerate(outputs.ticks_ns):
         stamp = int(t)      # exact; the node's round(t * 1e9) may be a few 100 ns off
         messages += [(t, 'pressure/command', pressure_message(outputs.pressure_pa[k])),
-                     (t, 'limb_states', _joints(teleop.LIMB_STATE_NAMES, outputs.limbs[k],
+                     (t, 'limb_states', _joints(LIMB_STATE_NAMES, outputs.limbs[k],
                                                 stamp)),
-                     (t, 'gait/state', _joints(teleop.STATE_NAMES, outputs.state[k], stamp))]
-    messages += [(t, 'gait/command', _joints(teleop.COMMAND_NAMES, v, s))
+                     (t, 'gait/state', _joints(STATE_NAMES, outputs.state[k], stamp))]
+    messages += [(t, 'gait/command', _joints(COMMAND_NAMES, v, s))
                  for t, s, v in outputs.commands]
     messages += [(t, 'orientation', {'data': text}) for t, text in outputs.orientations]
     messages += [(t, 'estop', {'data': True}) for t in outputs.estops]
@@ -420,14 +362,14 @@ def read_outputs(path, namespace=None):
     pressures, limbs, states = _paired_ticks(
         [msgs.get(f'{namespace}/{name}', []) for name in TICK_TOPICS])
     for what, got, want in (('gait/state', [m.name for _, m in states[:1]],
-                             list(teleop.STATE_NAMES)),
+                             list(STATE_NAMES)),
                             ('limb_states', [m.name for _, m in limbs[:1]],
-                             list(teleop.LIMB_STATE_NAMES))):
+                             list(LIMB_STATE_NAMES))):
         if got and got[0] != want:
             raise ValueError(f'{path}: {what} names {got[0]}, expected {want}')
     for _, m in pressures[:1]:
         shape = tuple((d.label, d.size, d.stride) for d in m.layout.dim)
-        if shape != PRESSURE_SHAPE or m.layout.data_offset != 0:
+        if shape != PRESSURE_LAYOUT or m.layout.data_offset != 0:
             raise ValueError(f'{path}: pressure/command layout {shape}')
     n = len(states)
 
@@ -525,7 +467,7 @@ def segments(outputs, min_duration=0.0):
     out = []
     for a, b in zip(bounds[:-1], bounds[1:]):
         end = t[b] if b < len(t) else t[-1]
-        seg = Segment(teleop.MODES[int(key[a, 0])], int(key[a, 1]), float(t[a]), float(end))
+        seg = Segment(MODES[int(key[a, 0])], int(key[a, 1]), float(t[a]), float(end))
         if seg.duration >= min_duration:
             if out and (out[-1].mode, out[-1].orientation) == (seg.mode, seg.orientation):
                 out[-1] = Segment(seg.mode, seg.orientation, out[-1].start_s, seg.end_s)
@@ -542,7 +484,7 @@ def plateaus(outputs, min_ticks=20):
     no remap under way, no muscle held back by max_step_bar. The GaitCommand is the
     command of ``gait/command`` followed there (the last one before its first tick).
     """
-    cols = [teleop.STATE_NAMES.index(n) for n in
+    cols = [STATE_NAMES.index(n) for n in
             ('mode', 'orientation', 'rho_body', 'rho_front', 'rho_left', 'rho_right')]
     key = outputs.state[:, cols]
     quiet = (outputs.column('remapping') == 0) & (outputs.column('limited') == 0)
@@ -559,8 +501,8 @@ def plateaus(outputs, min_ticks=20):
         if e - k >= min_ticks:
             j = np.searchsorted(cmd_t, outputs.ticks_ns[k], side='right') - 1
             if j >= 0:
-                values = dict(zip(teleop.COMMAND_NAMES, outputs.commands[j][2]))
-                command = GaitCommand(teleop.MODES[int(values['mode'])], values['rho_left'],
+                values = dict(zip(COMMAND_NAMES, outputs.commands[j][2]))
+                command = GaitCommand(MODES[int(values['mode'])], values['rho_left'],
                                       values['rho_right'])
                 out.append((k, e, command))
         k = e
@@ -620,7 +562,7 @@ def compare_live(live, expected, params, duration_tol=0.25, ramp_tol=0.05,
     if step > params.max_step_bar * PA_PER_BAR * (1 + 1e-9):
         problems.append(f'pressure step {step / PA_PER_BAR:.4f} bar > max_step_bar '
                         f'{params.max_step_bar}')
-    cols = [teleop.STATE_NAMES.index(n) for n in
+    cols = [STATE_NAMES.index(n) for n in
             ('mode', 'orientation', 'rho_body', 'rho_front', 'rho_left', 'rho_right')]
     quiet = (live.column('remapping') == 0) & (live.column('limited') == 0)
     after = 0      # plateaus are looked for live in order
@@ -670,8 +612,8 @@ def _since_command(outputs, k, command):
     for t, _, values in outputs.commands:
         if t > t_k:
             break
-        v = dict(zip(teleop.COMMAND_NAMES, values))
-        same = (teleop.MODES[int(v['mode'])], v['rho_left'], v['rho_right']) == \
+        v = dict(zip(COMMAND_NAMES, values))
+        same = (MODES[int(v['mode'])], v['rho_left'], v['rho_right']) == \
             (command.mode, command.rho_left, command.rho_right)
         onset = (onset if onset is not None else t) if same else None
     return None if onset is None else round((t_k - onset) * 1e-9, 6)

@@ -1,5 +1,5 @@
 """
-Disparity, depth, preview and obstacle range from a rectified pair (paper Sec. V-C, Fig. 7).
+Disparity, depth, preview and obstacle range from a rectified pair (paper Sec. V-D, Fig. 7).
 
 Parameter names, ranges and the DisparityImage conventions follow stereo_image_proc:
 OpenCV's fixed-point disparity (1/16 px) becomes d = d_fp / 16 - (cx_l - cx_r),

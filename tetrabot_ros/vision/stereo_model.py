@@ -1,7 +1,6 @@
 """A calibrated stereo pair and its rectification, as image_geometry's StereoCameraModel."""
 
 import cv2
-import numpy as np
 
 
 class StereoModel:
@@ -54,7 +53,3 @@ class StereoModel:
         (l1, l2), (r1, r2) = self.maps()
         return (cv2.remap(left, l1, l2, interpolation),
                 cv2.remap(right, r1, r2, interpolation))
-
-    def depth_from_disparity(self, disparity):
-        """Return Z = f * T / d for disparities already corrected by cx_offset."""
-        return self.f * self.baseline / np.asarray(disparity, dtype=np.float64)

@@ -1,16 +1,14 @@
 """
-``tetrabot offline``: a bag's joystick inputs through the teleop core and the gait, no DDS.
+``tetrabot offline``: run a bag of joy inputs through the model, write the outputs.
 
-Writes what joystick_mapper and gait_generator would publish (see
+A bag's joystick inputs through the teleop core and the gait, without DDS: writes
+what joystick_mapper and gait_generator would publish (see
 :mod:`tetrabot_ros.tools.offline`) to a new bag, deterministically.
 """
 
 
-def register(subparsers):
-    """Add the ``offline`` subcommand."""
-    p = subparsers.add_parser(
-        'offline', help='run a bag of joy inputs through the model, write the outputs',
-        description=__doc__.strip().splitlines()[1].strip())
+def add_arguments(p):
+    """Add the options of ``offline``."""
     p.add_argument('input', metavar='INPUT_BAG', help='bag with one sensor_msgs/Joy topic')
     p.add_argument('-o', '--output', required=True, metavar='OUTPUT_BAG',
                    help='new bag directory (or NAME.mcap) for the outputs')
@@ -27,13 +25,12 @@ def register(subparsers):
                    'instead of every tick from the first input')
     p.add_argument('--tail', type=float, default=1.0,
                    help='seconds stepped after the last input (default %(default)s)')
-    p.set_defaults(func=run)
 
 
 def run(args):
     """Run the offline mode; return the exit status."""
-    from . import offline
-    from ..bag import require_extra
+    from .. import offline
+    from ...bag import require_extra
 
     require_extra()  # reads any bag, decodes with mcap-ros2-support, writes zstd
 

@@ -1,39 +1,32 @@
 """
-``tetrabot gait``: one cycle of a gait as a pressure table, and optionally a plot.
+``tetrabot gait``: print (and plot) one cycle of a gait.
 
-The plot shows what the paper's Fig. 4D shows (each limb tip's path projected on
-its base XY plane), the 12 pressures over the cycle and the robot's shape at one
-instant.
+Prints one cycle of a gait as a table of the 12 pressures (bar). The plot shows
+what the paper's Fig. 4D shows (each limb tip's path projected on its base XY
+plane), the 12 pressures over the cycle and the robot's shape at one instant.
 """
 
-import numpy as np
-
-MODES = ('forward', 'backward', 'turn_left', 'turn_right', 'stop')
+from . import add_gait_command
 
 
-def register(subparsers):
-    """Add the ``gait`` subcommand."""
-    p = subparsers.add_parser('gait', help='print (and plot) one cycle of a gait',
-                              description=__doc__.splitlines()[0])
-    p.add_argument('--mode', choices=MODES, default='forward', help='gait mode')
-    p.add_argument('--rho', type=float, default=0.10,
-                   help='gait circle radius of every moving limb [m] (default 0.10)')
-    p.add_argument('--rho-left', type=float, help='rho3, left limb [m] (turn while moving)')
-    p.add_argument('--rho-right', type=float, help='rho4, right limb [m] (turn while moving)')
+def add_arguments(p):
+    """Add the options of ``gait``."""
+    add_gait_command(p, rho=0.10)
     p.add_argument('--top-limb', type=int, default=1, choices=(1, 2, 3, 4),
                    help='physical limb on top after a topple (default 1)')
     p.add_argument('--front-limb', type=int, help='physical limb in front (default: lowest)')
     p.add_argument('--every', type=int, default=5, help='print every N-th tick (default 5)')
     p.add_argument('--config', help='model parameter file (default: config/tetrabot.yaml)')
     p.add_argument('--plot', metavar='PNG', help='write a figure to this file')
-    p.set_defaults(func=run)
 
 
 def cycle(args):
     """Return (params, times, outputs) for one steady-state cycle of the requested gait."""
-    from ..model.gait import Gait, GaitCommand, Mode
-    from ..model.kinematics import orientation_for
-    from ..model.params import load_params
+    import numpy as np
+
+    from ...model.gait import Gait, GaitCommand, Mode
+    from ...model.kinematics import orientation_for
+    from ...model.params import load_params
 
     params = load_params(args.config)
     rho_left = args.rho if args.rho_left is None else args.rho_left
@@ -51,6 +44,8 @@ def cycle(args):
 
 def run(args):
     """Print the table and write the plot."""
+    import numpy as np
+
     params, times, outs, orientation = cycle(args)
     labels = [f'L{k}M{i}' for k in range(1, 5) for i in range(1, 4)]
     print(f'# gait {args.mode}, rho3 = {outs[0].rho[2]:.3f} m, rho4 = {outs[0].rho[3]:.3f} m, '
@@ -74,8 +69,9 @@ def plot(params, times, outs, path, title=''):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    import numpy as np
 
-    from ..model.kinematics import robot_centrelines
+    from ...model.kinematics import robot_centrelines
 
     theta = np.array([o.theta for o in outs])          # (n, 4)
     phi = np.array([o.phi for o in outs])

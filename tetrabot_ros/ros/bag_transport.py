@@ -1,85 +1,19 @@
 """
-The ``tetrabot record`` and ``tetrabot replay`` subcommands (rclpy only inside the run functions).
+The rclpy side of ``tetrabot record`` and ``tetrabot replay`` (rosbag2_transport's job).
 
-``record`` subscribes to topics raw (serialized) and writes an MCAP bag as
-``ros2 bag record -s mcap`` does; ``replay`` publishes a bag's recorded bytes with
-the recorded timing and QoS, with the options of ``ros2 bag play``.
+:func:`record` subscribes to topics raw (serialized) and writes an MCAP bag as
+``ros2 bag record -s mcap`` does; :func:`replay` publishes a bag's recorded bytes
+with the recorded timing and QoS, as ``ros2 bag play`` does. The arguments are those
+of :mod:`tetrabot_ros.tools.commands.record` and :mod:`~tetrabot_ros.tools.commands.replay`;
+bag reading, writing and the replay timing are :mod:`tetrabot_ros.bag` (no rclpy).
 """
 
-import argparse
+import signal
 import sys
+import time
 
-
-def _positive_float(text):
-    value = float(text)
-    if not value > 0:
-        raise argparse.ArgumentTypeError(f'{text} is not a positive number')
-    return value
-
-
-def _non_negative_float(text):
-    value = float(text)
-    if not value >= 0:
-        raise argparse.ArgumentTypeError(f'{text} is negative')
-    return value
-
-
-def register(subparsers):
-    """Add the ``record`` and ``replay`` parsers."""
-    rec = subparsers.add_parser(
-        'record', help='record topics to an MCAP bag (as ros2 bag record -s mcap)',
-        description='Record topics to an MCAP bag as rosbag2 writes it (a directory with '
-                    'NAME_0.mcap and metadata.yaml). Without topics, records every topic and '
-                    'keeps discovering new ones. Ctrl-C stops and closes the bag.')
-    rec.add_argument('topics', nargs='*', help='topics to record (default: all)')
-    rec.add_argument('-a', '--all', action='store_true',
-                     help='record all topics (the default when no topic is given)')
-    rec.add_argument('-o', '--output', help='bag directory to create '
-                     '(default: rosbag2_YYYY_MM_DD-HH_MM_SS); a name ending in .mcap writes '
-                     'that file alone')
-    rec.add_argument('-e', '--regex', default='',
-                     help='also record topics whose name matches this regular expression')
-    rec.add_argument('--exclude-regex', default='',
-                     help='do not record topics whose name matches this regular expression')
-    rec.add_argument('--include-hidden-topics', action='store_true',
-                     help='also record hidden topics (a name part starting with _)')
-    rec.add_argument('-p', '--polling-interval', type=int, default=100, metavar='MS',
-                     help='how often to look for new topics, in ms (default 100)')
-    rec.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd',
-                     help='chunk compression (default zstd)')
-    rec.add_argument('--flush-interval', type=_non_negative_float, default=1.0, metavar='S',
-                     help='write the chunk in progress to disk this often, so a crash loses '
-                          'at most this much (default 1 s; 0: only when a chunk is full)')
-    rec.set_defaults(func=run_record)
-
-    play = subparsers.add_parser(
-        'replay', help='play back an MCAP bag (ours or ros2 bag record -s mcap)',
-        description='Publish the recorded messages of a bag (a directory with metadata.yaml, '
-                    'or an .mcap file) with their recorded timing and QoS. Keys: space '
-                    'pause/resume, right arrow play next while paused, up/down rate +-10%; '
-                    'SIGUSR1 toggles pause too.')
-    play.add_argument('bag', help='bag directory or .mcap file')
-    play.add_argument('-r', '--rate', type=_positive_float, default=1.0,
-                      help='playback rate (default 1.0)')
-    play.add_argument('-l', '--loop', action='store_true', help='play again and again')
-    play.add_argument('--topics', nargs='+', default=[], metavar='TOPIC',
-                      help='topics to play (default: all)')
-    play.add_argument('-m', '--remap', nargs='+', default=[], metavar='OLD:=NEW',
-                      help='remap topics, e.g. /cmd:=/replayed/cmd')
-    play.add_argument('--clock', type=_positive_float, nargs='?', const=40.0, default=0.0,
-                      metavar='HZ', help='publish the bag time on /clock at HZ '
-                      '(default 40 when given), for nodes with use_sim_time')
-    play.add_argument('--start-offset', type=_non_negative_float, default=0.0, metavar='S',
-                      help='start this many seconds into the bag')
-    play.add_argument('-p', '--start-paused', action='store_true', help='start paused')
-    play.add_argument('-d', '--delay', type=_non_negative_float, default=0.0, metavar='S',
-                      help='wait this long before playing (each loop), in seconds')
-    play.add_argument('--progress-bar', type=float, nargs='?', const=3.0, default=None,
-                      metavar='HZ', help='print progress at HZ (default 3 on a terminal; '
-                      '0 disables)')
-    play.add_argument('--disable-keyboard-controls', action='store_true',
-                      help='do not read keys from the terminal')
-    play.set_defaults(func=run_replay)
+from .session import session, StopSignal
+from ..signals import routed
 
 
 # -- shared helpers (rclpy imported when called) ---------------------------------------
@@ -137,54 +71,6 @@ def qos_from_dict(profile):
         liveliness_lease_duration=Duration(
             nanoseconds=duration_ns(profile['liveliness_lease_duration'])),
         avoid_ros_namespace_conventions=profile['avoid_ros_namespace_conventions'])
-
-
-class StopSignal:
-    """Set by the first stop signal, with the wall time (ns) at which it came."""
-
-    def __init__(self):
-        import threading
-
-        self.event = threading.Event()
-        self.time_ns = None
-        self.on_trip = []  # called at each trip, e.g. to wake an executor
-
-    def trip(self):
-        """Note the time of the first call, set the event, call ``on_trip``."""
-        import time
-
-        if self.time_ns is None:
-            self.time_ns = time.time_ns()
-        self.event.set()
-        for callback in self.on_trip:
-            callback()
-
-    def is_set(self):
-        """Whether a stop came."""
-        return self.event.is_set()
-
-
-def _own_signals(stop, extra=None):
-    """
-    Route SIGINT, SIGTERM and SIGHUP to ``stop.trip`` (SIGUSR1 to ``extra``).
-
-    Ctrl-C, a ``kill`` (or a demo stopping us) and a closed terminal all end the
-    run cleanly. Returns the old handlers.
-    """
-    import signal
-
-    handlers = {getattr(signal, name): lambda *_: stop.trip()
-                for name in ('SIGINT', 'SIGTERM', 'SIGHUP') if hasattr(signal, name)}
-    if extra is not None and hasattr(signal, 'SIGUSR1'):
-        handlers[signal.SIGUSR1] = lambda *_: extra()
-    return {sig: signal.signal(sig, handler) for sig, handler in handlers.items()}
-
-
-def _restore_signals(previous):
-    import signal
-
-    for sig, handler in previous.items():
-        signal.signal(sig, handler)
 
 
 # -- record ----------------------------------------------------------------------------
@@ -307,11 +193,10 @@ class Recorder:
             self.node.destroy_subscription(sub)
 
 
-def run_record(args):
+def record(args):
     """Record until SIGINT, SIGTERM or SIGHUP, then close the bag; return the exit status."""
     stop = StopSignal()
-    previous = _own_signals(stop)  # before the bag exists: it is always closed
-    try:
+    with routed(stop.trip):  # before the bag exists: it is always closed
         from tetrabot_ros.bag.writer import BagWriter, default_bag_name
 
         writer = BagWriter(args.output or default_bag_name(), compression=args.compression)
@@ -319,8 +204,6 @@ def run_record(args):
             _record(args, writer, stop)
         finally:
             info = writer.close()
-    finally:
-        _restore_signals(previous)
     where = writer.directory or writer.mcap_path
     try:
         print(f'Recorded {info["message_count"]} messages on '
@@ -339,52 +222,38 @@ def _record(args, writer, stop):
     """
     import threading
 
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    rclpy.init(args=['tetrabot_record'], signal_handler_options=SignalHandlerOptions.NO)
-    node = recorder = executor = None
     failed = []
-    try:
-        node = rclpy.create_node('tetrabot_recorder')
+    with session('tetrabot_recorder', args=['tetrabot_record']) as (node, executor):
         recorder = Recorder(node, writer, args.topics, args.regex, args.exclude_regex,
                             args.include_hidden_topics, stop=stop)
-        node.create_timer(max(args.polling_interval, 1) / 1000.0, recorder.discover)
-        if args.flush_interval > 0:
-            node.create_timer(args.flush_interval, writer.flush)
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        node.get_logger().info(f'Recording to {writer.directory or writer.mcap_path}')
+        try:
+            node.create_timer(max(args.polling_interval, 1) / 1000.0, recorder.discover)
+            if args.flush_interval > 0:
+                node.create_timer(args.flush_interval, writer.flush)
+            node.get_logger().info(f'Recording to {writer.directory or writer.mcap_path}')
 
-        def spin():
-            try:
-                recorder.discover()
-                while not stop.is_set():
-                    executor.spin_once(timeout_sec=0.1)
-            except BaseException as err:  # ends the recording, raised in the main thread
-                failed.append(err)
-                stop.trip()
+            def spin():
+                try:
+                    recorder.discover()
+                    while not stop.is_set():
+                        executor.spin_once(timeout_sec=0.1)
+                except BaseException as err:  # ends the recording, raised in the main thread
+                    failed.append(err)
+                    stop.trip()
 
-        stop.on_trip.append(executor.wake)
-        spinner = threading.Thread(target=spin, name='tetrabot_record_spin', daemon=True)
-        spinner.start()
-        spinner.join()  # a signal's handler runs at once in here
-        if failed:
-            raise failed[0]
-        recorder.drain()
-        if recorder.dropped:
-            node.get_logger().info(f'{recorder.dropped} messages received after the signal '
-                                   'were not recorded')
-    finally:
-        stop.on_trip.clear()
-        if recorder is not None:
+            stop.on_trip.append(executor.wake)
+            spinner = threading.Thread(target=spin, name='tetrabot_record_spin', daemon=True)
+            spinner.start()
+            spinner.join()  # a signal's handler runs at once in here
+            if failed:
+                raise failed[0]
+            recorder.drain()
+            if recorder.dropped:
+                node.get_logger().info(f'{recorder.dropped} messages received after the '
+                                       'signal were not recorded')
+        finally:
+            stop.on_trip.clear()
             recorder.close()
-        if executor is not None:
-            executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
 
 
 # -- replay ----------------------------------------------------------------------------
@@ -432,18 +301,57 @@ class Keyboard:
 
 
 class Player:
-    """The rclpy side of replay: publishers, /clock, keys, progress (timing is in the core)."""
+    """
+    Plays one bag: publishers with the recorded QoS, the pacing loop, /clock, keys, progress.
 
-    def __init__(self, node, reader, args, log=print):
+    The timing itself is :class:`tetrabot_ros.bag.schedule.ReplayScheduler`. Created
+    before ROS starts (the bag may have nothing to play); :meth:`advertise` makes the
+    publishers on a node, :meth:`run` plays until the end (or forever with ``loop``)
+    or a stop.
+    """
+
+    def __init__(self, reader, args, log=print):
+        from tetrabot_ros.bag.schedule import ReplayScheduler
+
+        self.reader, self.args, self.log = reader, args, log
+        self.start, self.end = reader.start_time_ns, reader.end_time_ns
+        self.first = None if self.start is None else self.start + int(args.start_offset * 1e9)
+        self.scheduler = ReplayScheduler(self.first or 0, rate=args.rate,
+                                         paused=args.start_paused)
+        self.node = None
+        self.publishers = {}
+        self.clock_publisher = None
+        self.keyboard = None
+        self.published = 0
+        self.progress_hz = args.progress_bar
+        if self.progress_hz is None:
+            self.progress_hz = 3.0 if sys.stderr.isatty() else 0.0
+        self._reported = set()
+        self._requests = []          # keys, and 'pause' from SIGUSR1
+        self._play_next = False
+        self._next_clock = 0.0
+        self._next_progress = 0.0
+
+    def report_problems(self):
+        """Log the reader's problems not logged yet (a damaged file, skipped parts)."""
+        for problem in self.reader.problems:
+            if problem not in self._reported:
+                self._reported.add(problem)
+                self.log(f'[WARN] {problem}')
+
+    def request_pause_toggle(self, *_):
+        """Toggle pause at the next idle moment; a signal handler (SIGUSR1)."""
+        self._requests.append('pause')
+
+    def advertise(self, node):
+        """Create a publisher per playable topic on ``node``; return whether there is one."""
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         from tetrabot_ros.bag.qos import adapt_offer_to_recorded_offers
 
-        self.node, self.reader, self.args = node, reader, args
-        self.log = log
-        self.publishers = {}
-        wanted = set(args.topics)
-        topics = reader.topics
+        self.node, log = node, self.log
+        wanted = set(self.args.topics)
+        topics = self.reader.topics
         for name in sorted(wanted - set(topics)):
             log(f'[WARN] topic {name} is not in the bag')
         for name, info in sorted(topics.items()):
@@ -462,12 +370,95 @@ class Player:
                 log(f'[WARN] {name}: recorded publishers offered different QoS; '
                     'publishing with the default profile')
             self.publishers[name] = node.create_publisher(msg_class, name, qos_from_dict(qos))
-        self.clock_publisher = None
-        if args.clock:
+        if self.args.clock:
             from rosgraph_msgs.msg import Clock
             self.clock_publisher = node.create_publisher(
                 Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
-        self.published = 0
+        return bool(self.publishers)
+
+    def run(self, stop):
+        """Play (each loop after ``delay``) until the end or ``stop``; then let acks arrive."""
+        if not self.args.disable_keyboard_controls and sys.stdin.isatty():
+            self.keyboard = Keyboard(sys.stdin)
+        try:
+            if self.args.start_paused:
+                self.log('[INFO] Paused: space (or SIGUSR1) resumes')
+            while not stop.is_set():
+                self._delay(stop)
+                self._play_once(stop)
+                self.report_problems()
+                if not self.args.loop:
+                    break
+            if self.clock_publisher is not None:
+                self.publish_clock(self.scheduler.bag_now())
+            self.wait_for_all_acked()  # the last messages must not die with the process
+        finally:
+            if self.keyboard is not None:
+                self.keyboard.restore()
+            if self.progress_hz > 0 and sys.stderr.isatty():
+                sys.stderr.write('\n')
+
+    def _delay(self, stop):
+        """Wait ``delay`` s before a pass; bag time (and /clock) waits with it."""
+        deadline = time.monotonic() + self.args.delay
+        while time.monotonic() < deadline and not stop.is_set():
+            self.scheduler.jump_to(self.first)
+            self.idle()
+            time.sleep(0.02)
+        self.scheduler.jump_to(self.first)
+
+    def _play_once(self, stop):
+        """Publish the bag once from ``first``, paced by the scheduler."""
+        from tetrabot_ros.bag.schedule import paced
+
+        scheduler = self.scheduler
+        messages = self.reader.messages(topics=self.publishers, start_time_ns=self.first)
+        matched = set()
+        for message in paced(messages, scheduler, should_stop=stop.is_set, idle=self.idle,
+                             release=self._release):
+            if message.topic not in matched:  # bag time waits for discovery
+                matched.add(message.topic)
+                was_paused = scheduler.paused
+                scheduler.pause()
+                self.wait_matched(message.topic)
+                if not was_paused:
+                    scheduler.resume()
+            self.publishers[message.topic].publish(message.data)
+            self.published += 1
+
+    def idle(self):
+        """Between messages: handle keys and SIGUSR1, publish /clock, show progress."""
+        from tetrabot_ros.bag.schedule import format_progress
+
+        scheduler = self.scheduler
+        keys = self._requests + (self.keyboard.keys() if self.keyboard is not None else [])
+        self._requests = []
+        for key in keys:
+            if key == 'pause':
+                self.log('[INFO] Paused' if scheduler.toggle_pause() else '[INFO] Resumed')
+            elif key == 'next' and scheduler.paused:
+                self._play_next = True
+            elif key in ('faster', 'slower'):
+                scheduler.set_rate(scheduler.rate * (1.1 if key == 'faster' else 1 / 1.1))
+                self.log(f'[INFO] rate {scheduler.rate:.2f}')
+        now = time.monotonic()
+        if self.clock_publisher is not None and now >= self._next_clock:
+            self.publish_clock(scheduler.bag_now())
+            self._next_clock = now + 1.0 / self.args.clock
+        if self.progress_hz > 0 and now >= self._next_progress:
+            line = format_progress(scheduler.bag_now(), self.start, self.end, scheduler.rate,
+                                   scheduler.paused)
+            if sys.stderr.isatty():
+                sys.stderr.write('\r' + line)
+                sys.stderr.flush()
+            else:
+                self.log(line)
+            self._next_progress = now + 1.0 / self.progress_hz
+
+    def _release(self):
+        """Whether the next message goes out while paused (the right-arrow key)."""
+        released, self._play_next = self._play_next, False
+        return released
 
     def wait_matched(self, topic, timeout=1.0):
         """
@@ -476,8 +467,6 @@ class Player:
         Discovery is not symmetric: a subscriber may already see this publisher while
         the publisher has not matched it yet, and a message published then is lost.
         """
-        import time
-
         publisher = self.publishers[topic]
         deadline = time.monotonic() + timeout
         while (publisher.get_subscription_count() < self.node.count_subscribers(
@@ -486,8 +475,6 @@ class Player:
 
     def wait_for_all_acked(self, timeout=1.0):
         """Give reliable subscribers up to ``timeout`` s to acknowledge what was published."""
-        import time
-
         from rclpy.duration import Duration
 
         deadline = time.monotonic() + timeout
@@ -504,127 +491,33 @@ class Player:
                                                       nanosec=bag_ns % 10**9)))
 
 
-def run_replay(args):
+def replay(args):
     """Play a bag; return the exit status."""
-    import time
-
     from tetrabot_ros.bag import require_extra
 
     require_extra('mcap', 'zstandard', 'lz4')  # whatever the bag's chunks need
     from tetrabot_ros.bag.reader import open_bag
-    from tetrabot_ros.bag.schedule import format_progress, paced, parse_remaps, ReplayScheduler
-
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
+    from tetrabot_ros.bag.schedule import parse_remaps
 
     def log(text):
         print(text, file=sys.stderr, flush=True)
 
     remaps = parse_remaps(args.remap)
-    reader = open_bag(args.bag)
-    start, end = reader.start_time_ns, reader.end_time_ns
-    reported = set()
-
-    def report_problems():
-        for problem in reader.problems:
-            if problem not in reported:
-                reported.add(problem)
-                log(f'[WARN] {problem}')
-
-    report_problems()
-    if start is None:
+    player = Player(open_bag(args.bag), args, log)
+    player.report_problems()
+    if player.start is None:
         log(f'[WARN] {args.bag}: no messages to play')
         return 0
     ros_args = ['tetrabot_replay', '--ros-args']
     for old, new in remaps.items():
         ros_args += ['--remap', f'{old}:={new}']
     stop = StopSignal()
-    toggles = []
-    previous = _own_signals(stop, extra=lambda: toggles.append('pause'))
-    rclpy.init(args=ros_args, signal_handler_options=SignalHandlerOptions.NO)
-    node = keyboard = player = None
-    progress_hz = args.progress_bar
-    if progress_hz is None:
-        progress_hz = 3.0 if sys.stderr.isatty() else 0.0
-    try:
-        node = rclpy.create_node('tetrabot_player')
-        player = Player(node, reader, args, log)
-        if not player.publishers:
+    extra = {signal.SIGUSR1: player.request_pause_toggle} if hasattr(signal, 'SIGUSR1') else {}
+    with routed(stop.trip, extra=extra), session('tetrabot_player', args=ros_args) as (node, _):
+        if not player.advertise(node):
             log('[WARN] nothing to play')
             return 0
-        if not args.disable_keyboard_controls and sys.stdin.isatty():
-            keyboard = Keyboard(sys.stdin)
-        first = start + int(args.start_offset * 1e9)
-        scheduler = ReplayScheduler(first, rate=args.rate, paused=args.start_paused)
-        next_clock = [0.0]
-        next_progress = [0.0]
-        play_next = []
-
-        def idle():
-            keys = list(toggles) + (keyboard.keys() if keyboard is not None else [])
-            toggles.clear()
-            for key in keys:
-                if key == 'pause':
-                    log('[INFO] Paused' if scheduler.toggle_pause() else '[INFO] Resumed')
-                elif key == 'next' and scheduler.paused:
-                    play_next.append(True)
-                elif key in ('faster', 'slower'):
-                    scheduler.set_rate(scheduler.rate * (1.1 if key == 'faster' else 1 / 1.1))
-                    log(f'[INFO] rate {scheduler.rate:.2f}')
-            now = time.monotonic()
-            if player.clock_publisher is not None and now >= next_clock[0]:
-                player.publish_clock(scheduler.bag_now())
-                next_clock[0] = now + 1.0 / args.clock
-            if progress_hz > 0 and now >= next_progress[0]:
-                line = format_progress(scheduler.bag_now(), start, end, scheduler.rate,
-                                       scheduler.paused)
-                if sys.stderr.isatty():
-                    sys.stderr.write('\r' + line)
-                    sys.stderr.flush()
-                else:
-                    log(line)
-                next_progress[0] = now + 1.0 / progress_hz
-
-        def release():
-            return bool(play_next and play_next.pop())
-
-        if args.start_paused:
-            log('[INFO] Paused: space (or SIGUSR1) resumes')
-        while not stop.is_set():
-            deadline = time.monotonic() + args.delay
-            while time.monotonic() < deadline and not stop.is_set():
-                scheduler.jump_to(first)  # bag time (and /clock) waits with the delay
-                idle()
-                time.sleep(0.02)
-            scheduler.jump_to(first)
-            messages = reader.messages(topics=player.publishers, start_time_ns=first)
-            matched = set()
-            for message in paced(messages, scheduler, should_stop=stop.is_set, idle=idle,
-                                 release=release):
-                if message.topic not in matched:  # bag time waits for discovery
-                    matched.add(message.topic)
-                    was_paused = scheduler.paused
-                    scheduler.pause()
-                    player.wait_matched(message.topic)
-                    if not was_paused:
-                        scheduler.resume()
-                player.publishers[message.topic].publish(message.data)
-                player.published += 1
-            report_problems()
-            if not args.loop:
-                break
-        if player.clock_publisher is not None:
-            player.publish_clock(scheduler.bag_now())
-        player.wait_for_all_acked()  # the last messages must not die with the process
-    finally:
-        if keyboard is not None:
-            keyboard.restore()
-        if progress_hz > 0 and sys.stderr.isatty():
-            sys.stderr.write('\n')
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-        _restore_signals(previous)
-    report_problems()
-    log(f'[INFO] Published {player.published if player else 0} messages')
+        player.run(stop)
+    player.report_problems()
+    log(f'[INFO] Published {player.published} messages')
     return 0

@@ -1,41 +1,28 @@
 """
 Summary and picture of a teleop bag (``tetrabot demo``'s, or any recording of the graph).
 
-Decodes the recorded CDR with rclpy's serializer, so it needs ROS; the bag reading
-itself is :mod:`tetrabot_ros.bag`.
+No rclpy: the bag is read and decoded by :mod:`tetrabot_ros.bag.decode`.
 """
 
 from collections import Counter, defaultdict
-import importlib
 import json
 
 import numpy as np
 
-from ..model.gait import Mode
-from ..model.pressure import PA_PER_BAR
-
-
-def message_class(type_name):
-    """Return the Python class of ``pkg/msg/Type``."""
-    pkg, kind, name = type_name.split('/')
-    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+from ...model.gait import Mode
+from ...model.pressure import PA_PER_BAR
 
 
 def load(bag):
-    """Return {topic base name: [(log time s, message), ...]} of every message in ``bag``."""
-    from rclpy.serialization import deserialize_message
+    """Return {topic base name: [(s since the first message, message), ...]} of ``bag``."""
+    from ...bag.decode import read_messages
 
-    from ..bag import open_bag
-
-    reader = open_bag(bag)
-    classes = {}
+    decoded = read_messages(bag, strict=False)   # a summary of what could be read
+    t0 = min((items[0][0] for items in decoded.values()), default=0)
     out = defaultdict(list)
-    t0 = None
-    for topic, type_name, data, log_time_ns, _ in reader:
-        cls = classes.get(type_name) or classes.setdefault(type_name, message_class(type_name))
-        t0 = log_time_ns if t0 is None else t0
+    for topic, items in decoded.items():
         name = topic if topic == '/diagnostics' else topic.split('/', 2)[-1]
-        out[name].append(((log_time_ns - t0) * 1e-9, deserialize_message(data, cls)))
+        out[name] += [((t - t0) * 1e-9, msg) for t, msg in items]
     return out
 
 
@@ -81,7 +68,7 @@ def report(bag, record_path=None, picture=None):
                      f'write errors; diagnostics OK {levels[0]}, WARN {levels[1]}, '
                      f'ERROR {levels[2]}, STALE {levels[3]}')
     if record_path is not None and record_path.exists():
-        from ..hardware.mock import read_record
+        from ...hardware.mock import read_record
         rec = read_record(record_path)
         written = np.asarray(rec.pa) / PA_PER_BAR
         lines.append(f'regulators: {len(written)} writes, {written.min():.2f}..'
@@ -104,8 +91,9 @@ def draw(topics, states, cmd, meas, path):
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    from ..model.kinematics import orientations, robot_centrelines, ROLES
-    from ..model.params import load_params
+    from ...model.kinematics import orientations, robot_centrelines
+    from ...model.topology import ROLES
+    from ...model.params import load_params
 
     L = load_params().limb_length
     fig = plt.figure(figsize=(16, 9))

@@ -1,9 +1,12 @@
 """
-The teleop graph: which nodes run, with which parameter files and switches.
+Running the teleop graph: which nodes, with which parameter files; processes; the demo.
 
-One table for ``launch/teleop.launch.py`` and ``tetrabot demo``, so both start the
-same nodes with the same configuration. Parameter files are names in the package's
-``config/`` folder (or absolute paths); every node loads ``tetrabot.yaml`` first.
+This module is the table: one for ``launch/teleop.launch.py``, ``tetrabot demo`` and
+the fault injection, so all start the same nodes with the same configuration.
+Parameter files are names in the package's ``config/`` folder (or absolute paths);
+every node loads ``tetrabot.yaml`` first. Its modules: :mod:`.processes` (child
+processes, started and stopped in order), :mod:`.demo` (``tetrabot demo``) and
+:mod:`.report` (the summary and picture of a teleop bag).
 """
 
 from pathlib import Path
@@ -17,10 +20,12 @@ NODES = (
     ('robot_markers', (), 'markers'),
     ('stereo_camera', ('stereo.yaml',), 'depth'),
     ('stereo_depth', ('stereo.yaml',), 'depth'),
+    ('operator_console', ('console.yaml',), 'console'),
 )
 
 #: Default of each switch.
-SWITCHES = {'daq_joystick': False, 'driver': True, 'markers': True, 'depth': False}
+SWITCHES = {'daq_joystick': False, 'driver': True, 'markers': True, 'depth': False,
+            'console': False}
 
 #: Nodes restarted when they exit, with the delay in s: pressure_driver exits 1 on a
 #: backend loss, and a fresh driver writes the safe pressure at start-up (its only

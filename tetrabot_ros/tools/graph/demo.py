@@ -1,38 +1,25 @@
 """
-``tetrabot demo``: the whole teleop graph on the mock backend, driven by a bundled session.
+The demo run (``tetrabot demo``): the teleop graph, a joystick session, a bag and its report.
 
 Starts the nodes of :mod:`tetrabot_ros.tools.graph` (as ``launch/teleop.launch.py`` does,
-with the same config files) plus ``daq_joystick`` playing the bundled joystick
-session and, unless ``--no-depth``, the depth pipeline on a rendered stereo clip;
-records everything with ``tetrabot record``; then prints a summary and draws a
-picture from the bag.
+with the same config files) plus ``daq_joystick`` playing a joystick session and,
+optionally, the depth pipeline on a rendered stereo clip; records everything with
+``tetrabot record``; watches the run through :mod:`tetrabot_ros.ros.demo_probe`; then
+prints a summary and draws a picture from the bag (:mod:`.report`).
 """
 
 import os
 from pathlib import Path
-import sys
 import time
 
-from .domains import domain_for_run, loopback_env
 from .processes import Children, executable, Interrupted
+from ..domains import domain_for_run, loopback_env
 
 #: Topics the demo records (relative: the graph runs in the demo's namespace).
 RECORDED = ('joy', 'gait/command', 'gait/state', 'pressure/command', 'pressure/measured',
             'limb_states', 'orientation', 'estop', 'obstacle_range', '/diagnostics')
 
-SESSION = Path(__file__).resolve().parents[1] / 'data' / 'demo_session.csv'
-
-
-def register(subparsers):
-    """Add the ``demo`` subcommand."""
-    p = subparsers.add_parser('demo', help='run the whole teleop graph on the mock backend',
-                              description=__doc__.strip().splitlines()[0])
-    p.add_argument('--out', default='tetrabot_demo', help='output folder (default %(default)s)')
-    p.add_argument('--seconds', type=float, help='how long to run (default: the session)')
-    p.add_argument('--session', default=str(SESSION),
-                   help='joystick session CSV (t,vx,vy,switch; default: the bundled one)')
-    p.add_argument('--no-depth', action='store_true', help='leave out the depth pipeline')
-    p.set_defaults(func=run)
+SESSION = Path(__file__).resolve().parents[2] / 'data' / 'demo_session.csv'
 
 
 def session_length(path):
@@ -87,8 +74,9 @@ def run(args):
 
 def run_graph(args, out):
     """Start the graph, watch it for the session, stop it and summarize; return the status."""
-    from . import graph
-    from ..model.params import default_config_path
+    from . import enabled, params_files
+    from ...model.params import default_config_path
+    from ...ros.demo_probe import watch
 
     logs = out / 'logs'
     logs.mkdir(parents=True, exist_ok=True)
@@ -110,7 +98,7 @@ def run_graph(args, out):
         os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
         rig = None
         if depth:
-            from ..vision.synthetic import write_rig
+            from ...vision.synthetic import write_rig
             print('rendering the stereo clip ...', flush=True)
             rig = write_rig(out / 'stereo')
         overrides = out / 'demo_params.yaml'
@@ -124,13 +112,13 @@ def run_graph(args, out):
                          *[t if t.startswith('/') else f'/{namespace}/{t}' for t in RECORDED]])
 
         def start_node(exe):
-            files = graph.params_files(exe, config_dir, daq_joystick=True) + [str(overrides)]
+            files = params_files(exe, config_dir, daq_joystick=True) + [str(overrides)]
             ros_args = ['--ros-args', '-r', f'__ns:=/{namespace}']
             for f in files:
                 ros_args += ['--params-file', f]
             start(exe, [executable(exe), *ros_args])
 
-        nodes = graph.enabled({'daq_joystick': True, 'depth': depth})
+        nodes = enabled({'daq_joystick': True, 'depth': depth})
         for exe in nodes:
             if exe != 'daq_joystick':
                 start_node(exe)
@@ -151,86 +139,7 @@ def run_graph(args, out):
     return 0
 
 
-def watch(children, seconds, namespace, depth, start_joystick):
-    """
-    Start the joystick once the graph listens, then show progress for ``seconds``.
-
-    The probe node runs in a context of its own, without rclpy's signal handlers
-    (SIGINT and the others are the demo's: :class:`.processes.Children`). Return 1 if
-    a process died.
-    """
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
-
-    context = rclpy.Context()
-    rclpy.init(context=context, signal_handler_options=SignalHandlerOptions.NO)
-    executor = SingleThreadedExecutor(context=context)
-    try:
-        node = rclpy.create_node('demo_progress', namespace=namespace, context=context)
-        executor.add_node(node)
-        return progress(node, executor, children, seconds, namespace, depth, start_joystick)
-    finally:
-        executor.shutdown()
-        rclpy.shutdown(context=context)
-
-
-def progress(node, executor, children, seconds, namespace, depth, start_joystick):
-    """
-    Wait for the graph, start the joystick, show progress; return 1 if a process died.
-
-    The session starts once the mapper subscribes ``joy``, the gait generator runs and
-    the recorder records (the session opens with 2 s of stop, time enough for the
-    recorder to find ``joy``).
-    """
-    from rclpy.qos import qos_profile_sensor_data
-    from sensor_msgs.msg import JointState, Range
-
-    from ..model.gait import Mode
-
-    seen = {'mode': None, 'orientation': None, 'depth': 0}
-
-    def on_state(msg):
-        values = dict(zip(msg.name, msg.position))
-        seen['mode'] = list(Mode)[int(values.get('mode', 0))].value
-        seen['orientation'] = int(values.get('orientation', 0))
-
-    node.create_subscription(JointState, 'gait/state', on_state, 10)
-    node.create_subscription(Range, 'obstacle_range',
-                             lambda _: seen.__setitem__('depth', seen['depth'] + 1),
-                             qos_profile_sensor_data)
-    deadline = time.monotonic() + 30.0
-    while time.monotonic() < deadline and not (   # mapper on joy, recorder on gait/state
-            node.count_subscribers(f'/{namespace}/joy') >= 1 and seen['mode'] is not None
-            and node.count_subscribers(f'/{namespace}/gait/state') >= 2):
-        executor.spin_once(timeout_sec=0.1)
-    start_joystick()
-    start = time.monotonic()
-    tty = sys.stdout.isatty()
-    shown = -1.0
-    status = 0
-    while (elapsed := time.monotonic() - start) < seconds:
-        executor.spin_once(timeout_sec=0.1)
-        dead = [name for name, p in children.procs if p.poll() is not None]
-        if dead:
-            print(f'\n{", ".join(dead)} stopped early; see its log', file=sys.stderr)
-            status = 1
-            break
-        if elapsed - shown < (0.25 if tty else 5.0):
-            continue
-        shown = elapsed
-        done = int(30 * elapsed / seconds)
-        line = (f'[{"#" * done}{"." * (30 - done)}] {elapsed:5.1f}/{seconds:.0f} s  '
-                f'mode {seen["mode"] or "-":<10} orientation {seen["orientation"]}')
-        if depth:
-            line += f'  depth frames {seen["depth"]}'
-        print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
-    if tty:
-        print()
-    return status
-
-
 def summarize(bag, record_path, picture=None):
     """Return the summary text of a demo bag, and draw its picture if given."""
-    from .demo_report import report
+    from .report import report
     return report(bag, record_path, picture)

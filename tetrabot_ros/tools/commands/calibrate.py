@@ -1,11 +1,12 @@
 """
-The ``tetrabot calibrate`` command: checkerboard views in, left.yaml and right.yaml out.
+``tetrabot calibrate``: calibrate the stereo camera from checkerboard views.
 
-Views come from a folder of side-by-side images (``--images``) or from a live
-camera (``--camera``, index, device path or video file), one capture per Enter
-on the terminal, ``q`` then Enter to finish. The files are written in the
-camera_calibration_parsers format only when the reprojection error and the
-baseline are plausible.
+Calibrate the side-by-side stereo camera from checkerboard views and write
+left.yaml and right.yaml (camera_calibration_parsers format). Views come from a
+folder of side-by-side images (``--images``) or from a live camera (``--camera``,
+index, device path or video file), one capture per Enter on the terminal, ``q``
+then Enter to finish. The files are written only when the reprojection error and
+the baseline are plausible.
 """
 
 from pathlib import Path
@@ -26,12 +27,8 @@ def _board_size(text):
     return cols, rows
 
 
-def register(subparsers):
-    """Add the ``calibrate`` subcommand."""
-    p = subparsers.add_parser(
-        'calibrate', help='calibrate the stereo camera from checkerboard views',
-        description='Calibrate the side-by-side stereo camera from checkerboard views and '
-                    'write left.yaml and right.yaml (camera_calibration_parsers format).')
+def add_arguments(p):
+    """Add the options of ``calibrate``."""
     source = p.add_mutually_exclusive_group(required=True)
     source.add_argument('--images', metavar='DIR', help='folder of side-by-side images')
     source.add_argument('--camera', metavar='DEV',
@@ -57,7 +54,6 @@ def register(subparsers):
     p.add_argument('--width', type=int, default=640, help='live camera frame width (640)')
     p.add_argument('--height', type=int, default=240, help='live camera frame height (240)')
     p.add_argument('--save-images', metavar='DIR', help='also save live captures here')
-    p.set_defaults(func=run)
 
 
 def folder_frames(folder):
@@ -108,7 +104,7 @@ def camera_frames(device, width, height, lines=None, out=None, save=None):
 def calibrate_frames(frames, board, args, out=None):
     """Find the board in each frame, calibrate and check; return the StereoCalibration."""
     out = out or sys.stdout
-    from ..vision.calibration import calibrate_stereo, check_plausible, find_pair
+    from ...vision.calibration import calibrate_stereo, check_plausible, find_pair
     left, right, size = [], [], None
     for name, frame in frames:
         if size is None:
@@ -135,8 +131,8 @@ def calibrate_frames(frames, board, args, out=None):
 
 def run(args):
     """Calibrate from the chosen source and write left.yaml and right.yaml."""
-    from ..vision.calibration import Board
-    from ..vision.camera_info import write_calibration
+    from ...vision.calibration import Board
+    from ...vision.camera_info import write_calibration
     cols, rows = _board_size(args.size)
     if not args.square > 0:
         raise ValueError(f'--square must be > 0 metres, got {args.square}')

@@ -24,13 +24,12 @@ import sys
 import threading
 import time
 
+from ...signals import STOP_SIGNALS
+
 #: What a child gets when its parent dies: our nodes and ``tetrabot record`` leave
 #: the hardware safe and close their bag on it, as on SIGINT.
 PARENT_DEATH_SIGNAL = signal.SIGTERM
 
-#: The signals :class:`Children` turns into :class:`Interrupted`.
-STOP_SIGNALS = tuple(getattr(signal, name) for name in ('SIGINT', 'SIGTERM', 'SIGHUP')
-                     if hasattr(signal, name))
 
 _PR_SET_PDEATHSIG = 1   # <linux/prctl.h>
 
@@ -139,7 +138,7 @@ class Children:
         self._previous = {}
 
     def __enter__(self):
-        """Own the stop signals (from the main thread only: Python's rule for handlers)."""
+        """Own the stop signals (:data:`tetrabot_ros.signals.STOP_SIGNALS`; main thread only)."""
         if threading.current_thread() is threading.main_thread():
             self._previous = {sig: signal.signal(sig, self._on_signal) for sig in STOP_SIGNALS}
         return self
@@ -193,6 +192,16 @@ class Children:
     def running(self):
         """Return the names of the children still running."""
         return [name for name, proc in self.procs if proc.poll() is None]
+
+
+def wait_for(condition, timeout=20.0, poll=0.02):
+    """Poll ``condition()`` until true or ``timeout`` s passed; return whether it came true."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(poll)
+    return bool(condition())
 
 
 def run_main(main, *args):

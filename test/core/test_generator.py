@@ -1,0 +1,132 @@
+"""The gait generator core (tetrabot_ros.core.generator), as the node and offline drive it."""
+
+import json
+
+import numpy as np
+import pytest
+
+from tetrabot_ros.core.commands import ESTOP, MalformedInput, STOP, TeleopCommand
+from tetrabot_ros.core.generator import Generator, GeneratorConfig, Offer
+from tetrabot_ros.interfaces import COMMAND_NAMES, LIMB_STATE_NAMES, MODES, STATE_NAMES
+from tetrabot_ros.model.gait import GaitCommand, Mode
+from tetrabot_ros.model.kinematics import limb_axes, orientation_for
+from tetrabot_ros.model.params import load_params
+from tetrabot_ros.model.pressure import PA_PER_BAR
+from tetrabot_ros.ros.parameters import GAIT_GENERATOR
+
+P = load_params()
+DEFAULTS = {row.name: row.default for row in GAIT_GENERATOR}
+FWD = TeleopCommand(GaitCommand(Mode.FORWARD, 0.1, 0.1))
+
+
+def generator(**changes):
+    """Return a Generator of the node's default parameters with ``changes`` and its notices."""
+    notices = []
+    config = GeneratorConfig.from_parameters(dict(DEFAULTS, **changes))
+    return Generator(P, config, info=notices.append), notices
+
+
+def state(out):
+    return dict(zip(STATE_NAMES, out.state))
+
+
+def test_the_config_has_every_parameter_of_the_node_and_nothing_else():
+    assert set(GeneratorConfig.__dataclass_fields__) == set(DEFAULTS)
+
+
+@pytest.mark.parametrize('changes, why', [
+    ({'top_limb': 2, 'front_limb': 2}, 'front_limb must differ'),
+    ({'self_correct_direction': 'sideways'}, 'left or right'),
+])
+def test_an_unusable_configuration_is_refused(changes, why):
+    with pytest.raises(ValueError, match=why):
+        generator(**changes)
+    g, _ = generator()
+    with pytest.raises(ValueError, match=why):
+        g.configure(changes)
+
+
+def test_a_step_publishes_the_gait_in_the_interface_layouts():
+    g, _ = generator()
+    out = g.step(10.0)
+    assert out.pressures_pa.shape == (12,) and len(out.limb_positions) == len(LIMB_STATE_NAMES)
+    assert np.array_equal(out.pressures_pa, out.gait.pressures * PA_PER_BAR)
+    assert len(out.state) == len(STATE_NAMES) and state(out)['mode'] == MODES.index(Mode.STOP)
+    assert json.loads(out.orientation)['index'] == 0          # first step: published
+    assert g.step(10.01).orientation is None                  # unchanged: not again
+
+
+def test_a_changed_command_steps_now_or_soon_and_the_same_one_waits_for_the_timer():
+    g, _ = generator(rate_hz=100.0)
+    assert g.min_gap == pytest.approx(0.001)
+    assert g.offer(FWD, 'joy', 1.0, stamp=0.5) is Offer.STEP_NOW
+    g.step(1.0)
+    assert g.offer(FWD, 'joy', 1.0005) is Offer.ACCEPTED
+    assert g.offer(STOP, 'joy', 1.0005) is Offer.STEP_SOON    # within min_gap of the step
+    assert g.offer(FWD, 'joy', 1.002) is Offer.STEP_NOW
+    assert state(g.step(1.002))['command_stamp'] == 0.0       # the last offer had none
+
+
+def test_an_estop_latches_against_other_sources_until_its_source_releases():
+    g, _ = generator()
+    assert g.offer(ESTOP, 'joy', 0.0) is Offer.STEP_NOW
+    assert g.on_twist(0.05, 0.0, 0.1) is Offer.REFUSED and g.estop_source == 'joy'
+    assert state(g.step(0.1))['estop'] == 1.0
+    g.offer(STOP, 'joy', 0.2)
+    assert g.on_twist(0.05, 0.0, 0.3) is not Offer.REFUSED
+    out = g.step(0.3)
+    assert state(out)['estop'] == 0.0 and g.selector.fresh(0.3)[1] == 'cmd_vel'
+
+
+def test_a_stale_command_brings_the_gait_to_stop():
+    g, _ = generator(command_timeout=0.5)
+    g.offer(FWD, 'joy', 0.0)
+    assert g.selector.select(0.4)[0] == FWD
+    assert g.selector.select(0.6) == (STOP, 'timeout')
+
+
+def test_malformed_commands_are_refused():
+    g, _ = generator()
+    with pytest.raises(MalformedInput, match='beyond rho_max'):
+        g.on_command(COMMAND_NAMES[:3], [1.0, 5.0, 0.1], 0.0)
+    with pytest.raises(MalformedInput, match='non-finite'):
+        g.on_twist(float('nan'), 0.0, 0.0)
+    with pytest.raises(MalformedInput):
+        g.on_imu([0.0, 0.0, 0.0], 0.0)
+
+
+def test_a_remap_ramps_through_neutral_then_switches_and_is_published():
+    g, notices = generator()
+    g.step(0.0)
+    assert g.request(g.next_orientation())
+    assert not g.request(g.requested)                          # the same: no remap
+    o = g.requested
+    assert (g.config.top_limb, g.config.front_limb) == (o.top_limb, o.front_limb)
+    out = g.step(0.01)
+    assert state(out)['orientation'] == 1.0 and out.orientation is not None
+    assert any('remap to orientation 1' in n for n in notices)
+    g.configure({'top_limb': 4, 'front_limb': 2})
+    assert g.requested == orientation_for(4, 2)
+    assert g.keeping_front(2) == orientation_for(2)            # front became top
+
+
+def test_the_imu_asks_for_a_remap_only_with_auto_orientation():
+    axes = limb_axes()
+    for auto in (False, True):
+        g, _ = generator(auto_orientation=auto, imu_hold=0.2, imu_filter_time=0.0)
+        found = []
+        for i in range(50):
+            o = g.on_imu(9.81 * axes[2], 0.01 * i)
+            if o is not None:                 # the node requests it through its parameters
+                found.append(o)
+                g.configure({'top_limb': o.top_limb, 'front_limb': o.front_limb})
+        assert found == ([orientation_for(3, 2)] if auto else [])
+
+
+def test_self_correction_turns_without_imu_and_a_moving_command_cancels_it():
+    g, notices = generator(self_correct_direction='left', self_correct_duration=2.0)
+    assert g.self_correct(0.0) == (True, 'self-correction: turn_left for 2 s (no IMU)')
+    assert g.selector.select(0.5)[1] == 'self_correct'
+    assert state(g.step(0.5))['self_correcting'] == 1.0
+    g.offer(FWD, 'joy', 0.6)
+    assert not g.correction.active and 'self-correction ended: cancelled by joy' in notices

@@ -1,0 +1,79 @@
+"""
+The demo's probe: a node that starts the joystick once the graph listens, shows progress.
+
+It runs in a context of its own (:func:`tetrabot_ros.ros.session.session`), without
+rclpy's signal handlers: SIGINT and the others are the demo's
+(:class:`tetrabot_ros.tools.graph.processes.Children`).
+"""
+
+import sys
+import time
+
+from .session import session
+
+
+def watch(children, seconds, namespace, depth, start_joystick):
+    """
+    Start the joystick once the graph listens, then show progress for ``seconds``.
+
+    ``children``: the demo's :class:`~tetrabot_ros.tools.graph.processes.Children`;
+    their ``procs`` are watched for an early death.
+    Return 1 if a process died.
+    """
+    with session('demo_progress', namespace=namespace, own_context=True) as (node, executor):
+        return progress(node, executor, children, seconds, namespace, depth, start_joystick)
+
+
+def progress(node, executor, children, seconds, namespace, depth, start_joystick):
+    """
+    Wait for the graph, start the joystick, show progress; return 1 if a process died.
+
+    The session starts once the mapper subscribes ``joy``, the gait generator runs and
+    the recorder records (the session opens with 2 s of stop, time enough for the
+    recorder to find ``joy``).
+    """
+    from rclpy.qos import qos_profile_sensor_data
+    from sensor_msgs.msg import JointState, Range
+
+    from ..model.gait import Mode
+
+    seen = {'mode': None, 'orientation': None, 'depth': 0}
+
+    def on_state(msg):
+        values = dict(zip(msg.name, msg.position))
+        seen['mode'] = list(Mode)[int(values.get('mode', 0))].value
+        seen['orientation'] = int(values.get('orientation', 0))
+
+    node.create_subscription(JointState, 'gait/state', on_state, 10)
+    node.create_subscription(Range, 'obstacle_range',
+                             lambda _: seen.__setitem__('depth', seen['depth'] + 1),
+                             qos_profile_sensor_data)
+    deadline = time.monotonic() + 30.0
+    while time.monotonic() < deadline and not (   # mapper on joy, recorder on gait/state
+            node.count_subscribers(f'/{namespace}/joy') >= 1 and seen['mode'] is not None
+            and node.count_subscribers(f'/{namespace}/gait/state') >= 2):
+        executor.spin_once(timeout_sec=0.1)
+    start_joystick()
+    start = time.monotonic()
+    tty = sys.stdout.isatty()
+    shown = -1.0
+    status = 0
+    while (elapsed := time.monotonic() - start) < seconds:
+        executor.spin_once(timeout_sec=0.1)
+        dead = [name for name, p in children.procs if p.poll() is not None]
+        if dead:
+            print(f'\n{", ".join(dead)} stopped early; see its log', file=sys.stderr)
+            status = 1
+            break
+        if elapsed - shown < (0.25 if tty else 5.0):
+            continue
+        shown = elapsed
+        done = int(30 * elapsed / seconds)
+        line = (f'[{"#" * done}{"." * (30 - done)}] {elapsed:5.1f}/{seconds:.0f} s  '
+                f'mode {seen["mode"] or "-":<10} orientation {seen["orientation"]}')
+        if depth:
+            line += f'  depth frames {seen["depth"]}'
+        print('\r' + line if tty else line, end='' if tty else '\n', flush=True)
+    if tty:
+        print()
+    return status

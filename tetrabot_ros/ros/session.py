@@ -1,0 +1,103 @@
+"""
+The one rclpy lifecycle of our processes: init, a node in an executor, clean shutdown.
+
+rclpy's own signal handler would shut the context down at SIGINT before a node could
+leave the hardware safe, or before the recorder wrote what it had received; so
+:func:`initialised` starts rclpy without it, and the stop signals are ours
+(:func:`tetrabot_ros.signals.routed`). :func:`spinning` creates the node and its
+executor and, at the end, runs the node's ``on_shutdown()`` (if it has one) while
+the context is still up, then shuts the executor, the node and the context down.
+:func:`session` is both, for a node created by name. The node executables go
+through :func:`tetrabot_ros.ros.lifecycle.run_node`, ``tetrabot record`` and
+``replay``, the demo's probe and the fault injection's rogue publisher through these.
+"""
+
+import contextlib
+import threading
+import time
+
+
+class StopSignal:
+    """Set by the first stop signal, with the wall time (ns) at which it came."""
+
+    def __init__(self):
+        self.event = threading.Event()
+        self.time_ns = None
+        self.on_trip = []  # called at each trip, e.g. to wake an executor
+
+    def trip(self, *_):
+        """Note the time of the first call, set the event, call ``on_trip``; a signal handler."""
+        if self.time_ns is None:
+            self.time_ns = time.time_ns()
+        self.event.set()
+        for callback in self.on_trip:
+            callback()
+
+    def is_set(self):
+        """Whether a stop came."""
+        return self.event.is_set()
+
+
+@contextlib.contextmanager
+def initialised(args=None, context=None):
+    """
+    Initialise rclpy (on ``context``, default the global one) without its signal handlers.
+
+    Yields the context; it is shut down when the block ends. ``args``: the command
+    line (``--ros-args`` and all) as for ``rclpy.init``.
+    """
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=args, context=context, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        yield context if context is not None else rclpy.get_default_context()
+    finally:
+        rclpy.try_shutdown(context=context)
+
+
+@contextlib.contextmanager
+def spinning(make_node, context=None, make_executor=None):
+    """
+    Yield (node, executor): ``make_node()`` added to an executor on ``context``.
+
+    ``make_executor()`` (default: the node's own ``make_executor`` method, else a
+    SingleThreadedExecutor) gives the executor. When the block ends the node's
+    ``on_shutdown()`` runs first, while the context is up, then executor and node go.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+
+    node = make_node()
+    executor = None
+    try:
+        if make_executor is None:
+            make_executor = getattr(node, 'make_executor',
+                                    lambda: SingleThreadedExecutor(context=context))
+        executor = make_executor()
+        executor.add_node(node)
+        yield node, executor
+    finally:
+        on_shutdown = getattr(node, 'on_shutdown', None)
+        if on_shutdown is not None:
+            on_shutdown()
+        if executor is not None:
+            executor.shutdown()
+        node.destroy_node()
+
+
+@contextlib.contextmanager
+def session(name, args=None, namespace=None, own_context=False):
+    """
+    Yield (node, executor) for a plain node ``name``: :func:`initialised` + :func:`spinning`.
+
+    ``own_context``: a context of the block's own, so a process can run this next
+    to other rclpy users (the demo's probe).
+    """
+    import rclpy
+
+    context = rclpy.Context() if own_context else None
+    with initialised(args, context) as ctx:
+        def make_node():
+            return rclpy.create_node(name, namespace=namespace, context=ctx)
+        with spinning(make_node, ctx) as (node, executor):
+            yield node, executor

@@ -1,0 +1,38 @@
+"""
+The ``tetrabot`` subcommands, one module each (the convention: :mod:`tetrabot_ros.tools.cli`).
+
+Argument types shared by several subcommands are here.
+"""
+
+import argparse
+
+
+def positive_float(text):
+    """Return ``text`` as a float > 0 (an argparse type)."""
+    value = float(text)
+    if not value > 0:
+        raise argparse.ArgumentTypeError(f'{text} is not a positive number')
+    return value
+
+
+def non_negative_float(text):
+    """Return ``text`` as a float >= 0 (an argparse type)."""
+    value = float(text)
+    if not value >= 0:
+        raise argparse.ArgumentTypeError(f'{text} is negative')
+    return value
+
+
+#: The gait modes as ``--mode`` takes them (the values of model.gait.Mode).
+MODES = ('forward', 'backward', 'turn_left', 'turn_right', 'stop')
+
+
+def add_gait_command(parser, rho):
+    """Add ``--mode``, ``--rho``, ``--rho-left`` and ``--rho-right`` (default radius ``rho``)."""
+    parser.add_argument('--mode', choices=MODES, default='forward', help='gait mode')
+    parser.add_argument('--rho', type=float, default=rho,
+                        help=f'gait circle radius of every moving limb [m] (default {rho:g})')
+    parser.add_argument('--rho-left', type=float,
+                        help='rho3, left limb [m] (turn while moving)')
+    parser.add_argument('--rho-right', type=float,
+                        help='rho4, right limb [m] (turn while moving)')

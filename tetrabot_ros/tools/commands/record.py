@@ -1,0 +1,39 @@
+"""
+``tetrabot record``: record topics to an MCAP bag (as ros2 bag record -s mcap).
+
+Record topics to an MCAP bag as rosbag2 writes it (a directory with NAME_0.mcap
+and metadata.yaml). Without topics, records every topic and keeps discovering new
+ones. Ctrl-C stops and closes the bag.
+"""
+
+from . import non_negative_float
+
+
+def add_arguments(parser):
+    """Add the options of ``record`` (those of ``ros2 bag record``)."""
+    parser.add_argument('topics', nargs='*', help='topics to record (default: all)')
+    parser.add_argument('-a', '--all', action='store_true',
+                        help='record all topics (the default when no topic is given)')
+    parser.add_argument('-o', '--output', help='bag directory to create '
+                        '(default: rosbag2_YYYY_MM_DD-HH_MM_SS); a name ending in .mcap writes '
+                        'that file alone')
+    parser.add_argument('-e', '--regex', default='',
+                        help='also record topics whose name matches this regular expression')
+    parser.add_argument('--exclude-regex', default='',
+                        help='do not record topics whose name matches this regular expression')
+    parser.add_argument('--include-hidden-topics', action='store_true',
+                        help='also record hidden topics (a name part starting with _)')
+    parser.add_argument('-p', '--polling-interval', type=int, default=100, metavar='MS',
+                        help='how often to look for new topics, in ms (default 100)')
+    parser.add_argument('--compression', choices=('zstd', 'lz4', 'none'), default='zstd',
+                        help='chunk compression (default zstd)')
+    parser.add_argument('--flush-interval', type=non_negative_float, default=1.0, metavar='S',
+                        help='write the chunk in progress to disk this often, so a crash loses '
+                        'at most this much (default 1 s; 0: only when a chunk is full)')
+
+
+def run(args):
+    """Record (:func:`tetrabot_ros.ros.bag_transport.record`); return the exit status."""
+    from ...ros.bag_transport import record
+
+    return record(args)
