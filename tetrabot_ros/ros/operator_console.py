@@ -38,7 +38,8 @@ from std_srvs.srv import Trigger
 
 from .lifecycle import run_node
 from .messages import COMMAND_QOS, LATCHED_QOS, pressures_from_msg
-from .parameters import ConfigError, declare_model_parameters, declare_parameters, Param
+from .parameters import (ConfigError, declare_model_parameters, declare_parameters,
+                         OPERATOR_CONSOLE)
 from ..core import console
 from ..vision.frames import image_array
 
@@ -48,31 +49,6 @@ MAPPER_KEYS = ('axis_sigma_x', 'axis_sigma_y', 'require_enable_button', 'enable_
 #: /diagnostics older than this [s] shows STALE.
 DIAGNOSTICS_STALE = 3.0
 
-#: The node's parameter table (README, "Operator console").
-PARAMETERS = (
-    Param('host', 'string', '127.0.0.1', None, '',
-          'address to serve on; anything but loopback needs a token'),
-    Param('port', 'integer', 8080, (0, 65535), '', 'TCP port (0: any free port)'),
-    Param('token', 'string', '', None, '',
-          'access token every request must carry (?token=); required off loopback'),
-    Param('jpeg_quality', 'integer', 80, (1, 100), '', 'JPEG quality of the image streams',
-          read_only=False),
-    Param('max_fps', 'double', 30.0, (0.1, 120.0), 'Hz',
-          'most frames per second sent of each image stream', read_only=False),
-    Param('camera_topic', 'string', 'stereo/left/image_raw', None, '',
-          'camera image shown (bgr8, rgb8 or mono8)'),
-    Param('depth_topic', 'string', 'stereo/depth/preview', None, '',
-          'depth preview shown (mono8)'),
-    Param('input_rate', 'double', 60.0, (1.0, 1000.0), 'Hz',
-          'most messages per second a page may send (bursts of 30)'),
-    Param('mapper_node', 'string', 'joystick_mapper', None, '',
-          'joystick mapper whose axis and enable-button indices the Joy follows'),
-    Param('generator_node', 'string', 'gait_generator', None, '',
-          'gait generator whose top_limb the limb buttons set'),
-    Param('driver_node', 'string', 'pressure_driver', None, '',
-          'pressure driver whose ~/estop and ~/reset the buttons call'),
-)
-
 
 class OperatorConsoleNode(Node):
     """The console's topics and services, and the web server that shows them."""
@@ -81,7 +57,7 @@ class OperatorConsoleNode(Node):
         """Declare parameters, wire topics and services, start the web server."""
         super().__init__('operator_console')
         self.model = declare_model_parameters(self)
-        self.cfg = declare_parameters(self, PARAMETERS)
+        self.cfg = declare_parameters(self, OPERATOR_CONSOLE)
         host, token = self.cfg['host'], self.cfg['token']
         if console.needs_token(host) and not token:
             raise ConfigError(f'host {host} is not loopback: set a token (-p token:=...) so '
