@@ -1,8 +1,8 @@
 """The can backend against a python-can virtual bus with a simulated regulator board."""
 
-import time
 import uuid
 
+from conftest import wait_for
 import numpy as np
 import pytest
 from tetrabot_ros.hardware import (BackendError, BackendUnavailable, ChannelMap, create_backend,
@@ -11,14 +11,6 @@ from tetrabot_ros.hardware import canframes as cf
 from tetrabot_ros.hardware.can_board import SimulatedBoard
 
 can = pytest.importorskip('can')
-
-
-def wait_for(condition, timeout=5.0):
-    """Poll ``condition`` until true; return its last value."""
-    deadline = time.monotonic() + timeout
-    while not (value := condition()) and time.monotonic() < deadline:
-        time.sleep(0.01)
-    return value
 
 
 @pytest.fixture

@@ -23,6 +23,8 @@ NODES = {
     'joystick_mapper': 'limb_length',
     'gait_generator': 'limb_length',
     'robot_markers': 'limb_length',
+    'operator_console': 'max_fps',
+    'twin': 'real_time_factor',
 }
 DEADLINE_S = 30.0   # generous: start-up is about a second
 

@@ -107,7 +107,8 @@ def test_the_markdown_command_prints_a_table():
 
 # --- the running nodes declare their tables --------------------------------------------
 #: Extra arguments a node needs to stay up without hardware or files.
-EXTRA = {'stereo_camera': ('-p', 'device:=/nonexistent/video99')}
+EXTRA = {'stereo_camera': ('-p', 'device:=/nonexistent/video99'),
+         'operator_console': ('-p', 'port:=0')}
 #: Parameters every rclpy node has.
 ROS_OWN = {'use_sim_time', 'start_type_description_service'}
 

@@ -30,7 +30,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.node import Node
-from rclpy.parameter import Parameter, parameter_value_to_python
+from rclpy.parameter import parameter_value_to_python
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import Image, JointState, Joy, Range
 from std_msgs.msg import Bool, Float64MultiArray, String
@@ -40,6 +40,7 @@ from .lifecycle import run_node
 from .messages import COMMAND_QOS, LATCHED_QOS, pressures_from_msg
 from .parameters import (ConfigError, declare_model_parameters, declare_parameters,
                          OPERATOR_CONSOLE)
+from .services import call_outcome, top_limb_request
 from ..core import console
 from ..vision.frames import image_array
 
@@ -178,8 +179,7 @@ class OperatorConsoleNode(Node):
                 self.notice = f'{name}: only the driving page may do that (take control)'
             elif name.startswith('top_limb_'):
                 limb = int(name[-1])
-                self._call('top_limb', f'top limb {limb}', SetParameters.Request(parameters=[
-                    Parameter('top_limb', Parameter.Type.INTEGER, limb).to_parameter_msg()]))
+                self._call('top_limb', f'top limb {limb}', top_limb_request(limb))
             else:
                 self._call(name, name.replace('_', ' '), Trigger.Request())
 
@@ -239,17 +239,8 @@ class OperatorConsoleNode(Node):
         client.call_async(request).add_done_callback(lambda f: self._done(what, f))
 
     def _done(self, what, future):
-        try:
-            response = future.result()
-        except Exception as err:  # the call itself failed (the server went away)
-            self.notice = f'{what}: {err}'
-            return
-        if isinstance(response, SetParameters.Response):
-            ok = all(r.successful for r in response.results)
-            message = '; '.join(r.reason for r in response.results if r.reason)
-        else:
-            ok, message = response.success, response.message
-        self.notice = f'{what}: {message or ("done" if ok else "refused")}'
+        ok, text = call_outcome(future)
+        self.notice = f'{what}: {text}'
         (self.get_logger().info if ok else self.get_logger().warning)(self.notice)
 
     # --- subscriptions ----------------------------------------------------------------

@@ -96,11 +96,15 @@ def _option_rows(prefix, options):
                        opt.description) for key, opt in options.items())
 
 
+#: The executor row of the nodes on the control path (tetrabot_ros.ros.session.executor_for).
+EXECUTOR = Param('executor', 'string', 'events', None, '',
+                 'rclpy executor: `events` (EventsExecutor, about half the CPU per command) '
+                 'or `single` (SingleThreadedExecutor)')
+
 PRESSURE_DRIVER = (
-    Param('backend', 'string', 'mock', None, '', 'regulator backend: mock, nidaqmx or can'),
-    Param('executor', 'string', 'events', None, '',
-          'rclpy executor: `events` (EventsExecutor, about half the CPU per command) or '
-          '`single` (SingleThreadedExecutor)'),
+    Param('backend', 'string', 'mock', None, '',
+          'regulator backend: mock, nidaqmx, can or sim (the twin node)'),
+    EXECUTOR,
     Param('command_depth', 'integer', 10, (1, 10000), 'messages',
           '`pressure/command` queue depth (reliable): at least the command rate times the '
           'longest stall to ride out (10: 0.1 s at 100 Hz)'),
@@ -280,6 +284,7 @@ JOYSTICK_MAPPER = (
           'no valid Joy for this long: one stop command', read_only=False),
     Param('generator_node', 'string', 'gait_generator', None, '',
           'name of the gait generator node whose top_limb the limb buttons set'),
+    EXECUTOR,
 )
 
 GAIT_GENERATOR = (
@@ -321,6 +326,50 @@ GAIT_GENERATOR = (
           'cmd_vel linear.x that maps to full forward deflection', read_only=False),
     Param('cmd_vel_max_angular', 'double', 0.5, (1e-4, 100.0), 'rad/s',
           'cmd_vel angular.z that maps to full turn deflection (+ = left)', read_only=False),
+    EXECUTOR,
+)
+
+OPERATOR_CONSOLE = (
+    Param('host', 'string', '127.0.0.1', None, '',
+          'address to serve on; anything but loopback needs a token'),
+    Param('port', 'integer', 8080, (0, 65535), '', 'TCP port (0: any free port)'),
+    Param('token', 'string', '', None, '',
+          'access token every request must carry (?token=); required off loopback'),
+    Param('jpeg_quality', 'integer', 80, (1, 100), '', 'JPEG quality of the image streams',
+          read_only=False),
+    Param('max_fps', 'double', 30.0, (0.1, 120.0), 'Hz',
+          'most frames per second sent of each image stream', read_only=False),
+    Param('camera_topic', 'string', 'stereo/left/image_raw', None, '',
+          'camera image shown (bgr8, rgb8 or mono8)'),
+    Param('depth_topic', 'string', 'stereo/depth/preview', None, '',
+          'depth preview shown (mono8)'),
+    Param('input_rate', 'double', 60.0, (1.0, 1000.0), 'Hz',
+          'most messages per second a page may send (bursts of 30)'),
+    Param('mapper_node', 'string', 'joystick_mapper', None, '',
+          'joystick mapper whose axis and enable-button indices the Joy follows'),
+    Param('generator_node', 'string', 'gait_generator', None, '',
+          'gait generator whose top_limb the limb buttons set'),
+    Param('driver_node', 'string', 'pressure_driver', None, '',
+          'pressure driver whose ~/estop and ~/reset the buttons call'),
+)
+
+TWIN = (
+    Param('socket', 'string', '', None, '',
+          "socket the sim backend talks to: '' is tetrabot-twin-N on ROS_DOMAIN_ID N (abstract); "
+          "a name starting with / is a path; the driver's `sim.socket` must match"),
+    Param('scene_file', 'string', '', None, '',
+          "scene YAML (boxes at poses, README \"Digital twin\"); '' is the flat floor"),
+    Param('real_time_factor', 'double', 1.0, (0.01, 100.0), '',
+          'simulated seconds per wall second; the graph runs on wall time, so keep 1.0 '
+          'with pressure_driver (below 1 when the machine cannot keep up)'),
+    Param('publish_rate_hz', 'double', 50.0, (1.0, 500.0), 'Hz',
+          '`imu` and `twin/odom` rate in simulated time (`/clock`: every 10 ms step)'),
+    Param('friction', 'double', 1.0, (0.0, 10.0), '',
+          "sliding friction of robot and floor (the tips' friction tape); a scene's "
+          '`friction` overrides it'),
+    Param('odom_frame', 'string', 'odom', None, '', '`twin/odom` frame: the start pose'),
+    Param('base_frame', 'string', 'base_link', None, '',
+          'child frame of `twin/odom` and frame of `imu`: the hub, robot frame {O_R}'),
 )
 
 
@@ -332,7 +381,8 @@ def model_parameters(defaults=None):
 
 
 #: Nodes that declare the model parameters (read-only) besides their own.
-MODEL_NODES = ('joystick_mapper', 'gait_generator', 'robot_markers')
+MODEL_NODES = ('joystick_mapper', 'gait_generator', 'robot_markers', 'operator_console',
+               'twin')
 
 
 def table(node):
@@ -356,6 +406,8 @@ def table(node):
         'robot_markers': lambda: ROBOT_MARKERS,
         'joystick_mapper': lambda: JOYSTICK_MAPPER,
         'gait_generator': lambda: GAIT_GENERATOR,
+        'operator_console': lambda: OPERATOR_CONSOLE,
+        'twin': lambda: TWIN,
     }
     if node not in tables:
         raise KeyError(f'no parameter table {node!r}; choose one of {", ".join(tables)}')
@@ -364,7 +416,7 @@ def table(node):
 
 #: Every table, by node name.
 NODES = ('model', 'pressure_driver', 'daq_joystick', 'stereo_camera', 'stereo_depth',
-         'robot_markers', 'joystick_mapper', 'gait_generator')
+         'robot_markers', 'joystick_mapper', 'gait_generator', 'operator_console', 'twin')
 
 
 # --- the README's tables ---------------------------------------------------------------

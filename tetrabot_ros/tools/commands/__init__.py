@@ -23,6 +23,17 @@ def non_negative_float(text):
     return value
 
 
+def regex(text):
+    """Return ``text`` if it compiles as a regular expression (an argparse type)."""
+    import re
+
+    try:
+        re.compile(text)
+    except re.error as err:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a valid regular expression: {err}')
+    return text
+
+
 #: The gait modes as ``--mode`` takes them (the values of model.gait.Mode).
 MODES = ('forward', 'backward', 'turn_left', 'turn_right', 'stop')
 

@@ -10,17 +10,14 @@ top view of the path.
 import json
 import math
 
-MODES = ('forward', 'backward', 'turn_left', 'turn_right', 'stop')
+from . import add_gait_command
+
 FIELDS = ('dx_m', 'dy_m', 'yaw_rad', 'speed_m_s', 'upright', 'saturated_ticks', 'rtf')
 
 
 def add_arguments(p):
     """Add the options of ``twin``."""
-    p.add_argument('--mode', choices=MODES, default='forward', help='gait mode')
-    p.add_argument('--rho', type=float, default=0.08,
-                   help='gait circle radius of every moving limb [m] (default 0.08)')
-    p.add_argument('--rho-left', type=float, help='rho3, left limb [m] (turn while moving)')
-    p.add_argument('--rho-right', type=float, help='rho4, right limb [m] (turn while moving)')
+    add_gait_command(p, rho=0.08)
     p.add_argument('--tau', type=float, help="gait period in ticks (default: the config's)")
     p.add_argument('--seconds', type=float, default=10.0,
                    help='simulated time of the command [s] (default 10)')

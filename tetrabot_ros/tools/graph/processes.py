@@ -195,13 +195,14 @@ class Children:
 
 
 def wait_for(condition, timeout=20.0, poll=0.02):
-    """Poll ``condition()`` until true or ``timeout`` s passed; return whether it came true."""
+    """Poll ``condition()`` until true or ``timeout`` s passed; return its last value."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
-        if condition():
-            return True
+        value = condition()
+        if value:
+            return value
         time.sleep(poll)
-    return bool(condition())
+    return condition()
 
 
 def run_main(main, *args):
