@@ -730,3 +730,184 @@ def test_mcap_record_framing_matches_the_spec(tmp_path):
         pos += 9 + length
     assert pos == len(data) - 8 and opcodes[0] == 0x01 and opcodes[-1] == 0x02
     assert 0x06 in opcodes and 0x0C in opcodes and 0x0F in opcodes  # chunk, metadata, data end
+
+
+# --- issue 13 item 6: topic selection, QoS overrides, playback end, read-ahead, splitting ---
+
+def test_topic_selection_follows_rosbag2():
+    from tetrabot_ros.bag.selection import TopicSelection
+
+    names = ['/a/cmd', '/a/state', '/b/cmd', '/_hidden/x', '/a/_raw']
+    every = TopicSelection()
+    assert [n for n in names if every.wanted(n)] == names
+    assert [n for n in names if TopicSelection(include_hidden=False).wanted(n)] == [
+        '/a/cmd', '/a/state', '/b/cmd']
+    picked = TopicSelection(topics=['/b/cmd'], regex='^/a/', exclude_regex='raw$',
+                            exclude_topics=['/a/state'])
+    assert [n for n in names if picked.wanted(n)] == ['/a/cmd', '/b/cmd']
+    assert [n for n in names if TopicSelection(exclude_regex='cmd').wanted(n)] == [
+        '/a/state', '/_hidden/x', '/a/_raw']
+    with pytest.raises(ValueError, match=r"--exclude-regex '\(' is not a valid"):
+        TopicSelection(exclude_regex='(')
+
+
+OVERRIDES = """\
+/replayed/cmd:
+  history: keep_last
+  depth: 3
+  reliability: best_effort
+  durability: transient_local
+  deadline:
+    sec: 1
+    nsec: 500
+/other:
+  history: keep_all
+"""
+
+
+def test_qos_overrides_are_read_in_rosbag2s_format(tmp_path):
+    from tetrabot_ros.bag.qos import load_overrides
+
+    path = tmp_path / 'qos.yaml'
+    path.write_text(OVERRIDES)
+    overrides = load_overrides(path)
+    assert set(overrides) == {'/replayed/cmd', '/other'}
+    cmd = overrides['/replayed/cmd']
+    assert (cmd['history'], cmd['depth'], cmd['reliability'], cmd['durability']) == (
+        'keep_last', 3, 'best_effort', 'transient_local')
+    assert cmd['deadline'] == {'sec': 1, 'nsec': 500}
+    assert cmd['liveliness'] == 'system_default'     # not given: rmw's default
+    assert overrides['/other']['history'] == 'keep_all'
+    path.write_text('')
+    assert load_overrides(path) == {}
+
+
+@pytest.mark.parametrize('text, line, what', [
+    (OVERRIDES.replace('best_effort', 'mostly'), 4, "unknown QoS reliability 'mostly'"),
+    (OVERRIDES.replace('depth: 3', 'depht: 3'), 3, "unexpected key 'depht'"),
+    (OVERRIDES.replace('depth: 3', 'depth: -3'), 3, 'depth must be an integer >= 0'),
+    (OVERRIDES.replace('    nsec: 500\n', ''), 7, 'exactly sec and nsec'),
+    (OVERRIDES.replace('keep_all', 'keep_last'), 10, 'gives no depth'),
+    ('/x: [1, 2]\n', 1, 'must be a mapping'),
+    ('/x:\n  depth: 3\n  reliability: [\n', 4, 'not YAML'),
+])
+def test_a_bad_qos_override_file_names_the_line(tmp_path, text, line, what):
+    from tetrabot_ros.bag.qos import load_overrides
+
+    path = tmp_path / 'qos.yaml'
+    path.write_text(text)
+    with pytest.raises(ValueError) as err:
+        load_overrides(path)
+    assert str(err.value).startswith(f'{path}:{line}: '), str(err.value)
+    assert what in str(err.value)
+
+
+def test_playback_end_is_the_later_of_duration_and_until():
+    from collections import namedtuple
+
+    from tetrabot_ros.bag.schedule import playback_end_ns, until
+
+    assert playback_end_ns(T0) is None
+    assert playback_end_ns(T0, duration_s=1.5) == T0 + 1_500_000_000
+    assert playback_end_ns(T0, until_ns=T0 + 7) == T0 + 7
+    assert playback_end_ns(T0, duration_s=1.0, until_ns=T0 + 5) == T0 + 10**9
+    assert playback_end_ns(T0, duration_s=0.0) == T0
+    message = namedtuple('message', 'log_time_ns')
+    messages = [message(T0 + k) for k in range(10)]
+    assert list(until(iter(messages), T0 + 3)) == messages[:4]
+    assert list(until(iter(messages), None)) == messages
+
+
+def test_read_ahead_keeps_order_raises_the_producers_error_and_stops():
+    import threading
+
+    from tetrabot_ros.bag.schedule import read_ahead
+
+    assert list(read_ahead(iter(range(1000)), 7)) == list(range(1000))
+    assert list(read_ahead(iter(range(5)), 0)) == list(range(5))
+
+    def broken():
+        yield 1
+        raise ValueError('chunk 2 is damaged')
+    with pytest.raises(ValueError, match='chunk 2'):
+        list(read_ahead(broken(), 4))
+    produced = []
+
+    def endless():
+        k = 0
+        while True:
+            produced.append(k)
+            yield k
+            k += 1
+    reader = read_ahead(endless(), 5)
+    assert [next(reader) for _ in range(3)] == [0, 1, 2]
+    reader.close()   # the producer thread ends; it produced at most the queue's worth ahead
+    assert not [t for t in threading.enumerate() if t.name == 'tetrabot_read_ahead']
+    assert len(produced) <= 3 + 5 + 1
+
+
+@pytest.mark.parametrize('limit', [{'max_file_duration_s': 1.0}, {'max_file_size': 1500}])
+def test_split_recording_is_one_bag_of_several_files(tmp_path, limit):
+    """As rosbag2's split: NAME_0.mcap, NAME_1.mcap, ... in metadata.yaml, each file whole."""
+    from tetrabot_ros.bag import read_metadata_yaml
+
+    path = tmp_path / 'split'
+    with BagWriter(path, **limit) as bag:
+        bag.add_topic('/chatter', STRING)
+        for k in range(40):
+            bag.write('/chatter', cdr(STRING, data=f'message {k:03d}' + 'x' * 50),
+                      T0 + k * 100_000_000)
+    info = read_metadata_yaml(path)
+    files = info['relative_file_paths']
+    assert len(files) >= 3 and files == [f'split_{n}.mcap' for n in range(len(files))]
+    assert sorted(p.name for p in path.iterdir()) == sorted(files + ['metadata.yaml'])
+    assert sum(f['message_count'] for f in info['files']) == info['message_count'] == 40
+    assert info['files'][1]['starting_time']['nanoseconds_since_epoch'] > T0
+    if 'max_file_duration_s' in limit:
+        assert [f['message_count'] for f in info['files']] == [10, 10, 10, 10]
+    else:
+        sizes = [(path / f).stat().st_size for f in files]
+        assert max(sizes) < 1500 + 2000, sizes   # the limit plus one chunk and the summary
+    with AnyReader([path], default_typestore=TS) as reader:
+        got = [reader.deserialize(raw, c.msgtype).data for c, _, raw in reader.messages()]
+    assert got == [f'message {k:03d}' + 'x' * 50 for k in range(40)]
+    for name in files:   # each file is a complete MCAP file of its own
+        with open(path / name, 'rb') as stream:
+            assert make_reader(stream).get_summary().statistics.message_count > 0
+    reader = open_bag(path)
+    assert reader.problems == [] and reader.message_count == 40
+    with pytest.raises(ValueError, match='cannot be split'):
+        BagWriter(tmp_path / 'one.mcap', max_file_size=10)
+
+
+@pytest.mark.parametrize('argv, what', [
+    (['replay', 'bag', '-x', '('], "'(' is not a valid regular expression"),
+    (['replay', 'bag', '--regex', '[a-'], 'is not a valid regular expression'),
+    (['record', '--exclude', '*cmd'], 'is not a valid regular expression'),
+    (['replay', 'bag', '--no-such-flag'], 'unrecognized arguments: --no-such-flag'),
+    (['replay', 'bag', '--wait-for-subscribers', '0'], 'at least 1 subscriber'),
+    (['replay', 'bag', '--playback-until-sec', '1', '--playback-until-nsec', '1'],
+     'not allowed with argument'),
+])
+def test_bad_flags_exit_2_with_a_message(argv, what, capsys):
+    from tetrabot_ros.tools.cli import main
+
+    with pytest.raises(SystemExit) as exit_:
+        main(argv)
+    assert exit_.value.code == 2
+    assert what in capsys.readouterr().err
+
+
+def test_bad_qos_override_file_exits_1_naming_the_line(tmp_path, capsys):
+    from tetrabot_ros.tools.cli import main
+
+    bag = tmp_path / 'bag'
+    with BagWriter(bag) as writer:
+        writer.add_topic('/chatter', STRING)
+        writer.write('/chatter', cdr(STRING, data='x'), T0)
+    qos = tmp_path / 'qos.yaml'
+    qos.write_text('/chatter:\n  depth: 1\n  reliability: sometimes\n')
+    for argv in (['replay', str(bag)], ['record', '-o', str(tmp_path / 'rec')]):
+        assert main(argv + ['--qos-profile-overrides-path', str(qos)]) == 1
+        assert f'{qos}:3: unknown QoS reliability' in capsys.readouterr().err
+    assert not (tmp_path / 'rec').exists()   # refused before anything is created

@@ -19,7 +19,7 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import get_types_from_msg, get_typestore, Stores
 from tetrabot_ros.bag import BagWriter, message_definition, open_bag, qos_profile
-from tetrabot_ros.bag import type_description_hash
+from tetrabot_ros.bag import read_metadata_yaml, type_description_hash
 from tetrabot_ros.bag.msgdefs import split_definition
 
 rclpy = pytest.importorskip('rclpy')
@@ -400,3 +400,164 @@ def test_replay_start_paused_resumes_on_space(ros_env, ros_node, tmp_path):
             proc.kill()
             proc.wait()
         os.close(master)
+
+
+# --- issue 13 item 6: the player on par with ros2 bag play, and the recorder's new flags ---
+
+def test_replay_with_wait_for_subscribers_delivers_everything_to_a_late_subscriber(
+        ros_env, ros_node, start_node, tmp_path):
+    """No sleep, no --delay: the player holds bag time until the subscriber matched."""
+    bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
+    proc = start_node('tetrabot', args=['replay', str(bag), '--topics', '/bag_src/chatter',
+                                        '--wait-for-subscribers', '1', '--rate', '4'])
+    assert ros_node.spin_until(lambda: 'waiting for 1 subscriber' in proc.output(), 20), \
+        proc.output()
+    got = []
+    ros_node.create_subscription(String, '/bag_src/chatter', got.append, 100, raw=True)
+    assert ros_node.spin_until(lambda: proc.proc.poll() is not None, 30), proc.output()
+    assert ros_node.spin_until(drained(got), 10.0)
+    assert proc.wait() == 0, proc.output()
+    assert same_payloads(got, payloads), (len(got), proc.output())
+
+
+def test_replay_wait_timeout_exits_1_naming_the_topics(ros_env, start_node, tmp_path):
+    bag, *_ = write_replay_bag(tmp_path / 'src')
+    proc = start_node('tetrabot', args=['replay', str(bag), '--wait-for-subscribers', '2',
+                                        '--wait-timeout', '0.5', '-x', 'count$',
+                                        '--remap', '/bag_src/chatter:=/bag_dst/chatter'])
+    assert proc.wait(timeout=30) == 1, proc.output()
+    assert 'no 2 subscriber(s) within 0.5 s on: /bag_dst/chatter' in proc.output()
+    assert '/bag_src/count' not in proc.output().split('[ERROR]')[1]
+
+
+@pytest.mark.slow
+def test_replay_filters_end_and_qos_override(ros_env, ros_node, start_node, tmp_path):
+    """-x and --exclude-topics drop topics, --playback-duration ends early, QoS as overridden."""
+    bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
+    qos_file = tmp_path / 'qos.yaml'
+    qos_file.write_text('/bag_src/chatter:\n  history: keep_last\n  depth: 4\n'
+                        '  reliability: reliable\n  durability: transient_local\n')
+    got = []
+    sub = ros_node.create_subscription(String, '/bag_src/chatter', got.append, 100, raw=True)
+    duration = (times[4] - times[0]) / 1e9 + 0.01   # messages 0..4
+    proc = start_node('tetrabot', args=[
+        'replay', str(bag), '-e', '^/bag_src/', '-x', 'odd', '--exclude-topics',
+        '/bag_src/count', '--playback-duration', str(duration), '--wait-for-subscribers',
+        '--wait-timeout', '30', '--qos-profile-overrides-path', str(qos_file)])
+    assert ros_node.spin_until(lambda: sub.get_publisher_count() > 0, 20), proc.output()
+    (endpoint,) = ros_node.get_publishers_info_by_topic('/bag_src/chatter')
+    # the bag recorded volatile; the history depth does not travel in discovery
+    assert endpoint.qos_profile.durability == qos.DurabilityPolicy.TRANSIENT_LOCAL
+    assert ros_node.spin_until(lambda: proc.proc.poll() is not None, 30), proc.output()
+    assert ros_node.spin_until(drained(got), 10.0)
+    assert proc.wait() == 0, proc.output()
+    assert same_payloads(got, payloads[:5]), proc.output()
+    assert ros_node.count_publishers('/bag_src/count') == 0
+    assert 'Published 5 messages' in proc.output() and 'skipping' not in proc.output()
+
+
+def call(ros_node, client, timeout=20.0):
+    """Call a std_srvs/Trigger service; return the response."""
+    from std_srvs.srv import Trigger
+
+    assert client.wait_for_service(timeout_sec=timeout)
+    future = client.call_async(Trigger.Request())
+    assert ros_node.spin_until(future.done, timeout)
+    return future.result()
+
+
+def set_parameter(ros_node, name, value, timeout=20.0):
+    """Set a double parameter of the player; return whether it was accepted."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+
+    client = ros_node.create_client(SetParameters, '/tetrabot_player/set_parameters')
+    assert client.wait_for_service(timeout_sec=timeout)
+    future = client.call_async(SetParameters.Request(parameters=[Parameter(
+        name=name, value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE,
+                                        double_value=float(value)))]))
+    assert ros_node.spin_until(future.done, timeout)
+    return future.result().results[0].successful
+
+
+@pytest.mark.slow
+def test_replay_control_services_and_parameters(ros_env, ros_node, start_node, tmp_path):
+    """~/play_next, ~/resume, ~/pause, ~/toggle_paused; parameters rate and seek."""
+    from std_srvs.srv import Trigger
+
+    bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
+    got = []
+    ros_node.create_subscription(String, '/bag_src/chatter', got.append, 100, raw=True)
+    proc = start_node('tetrabot', args=['replay', str(bag), '--topics', '/bag_src/chatter',
+                                        '--start-paused', '--wait-for-subscribers',
+                                        '--wait-timeout', '30'])
+    clients = {name: ros_node.create_client(Trigger, f'/tetrabot_player/{name}')
+               for name in ('pause', 'resume', 'toggle_paused', 'play_next')}
+    for _ in range(2):
+        assert call(ros_node, clients['play_next']).success, proc.output()
+    assert ros_node.spin_until(lambda: len(got) == 2, 20), proc.output()
+    ros_node.spin_until(lambda: False, 0.5)   # a window in which nothing more may come
+    assert same_payloads(got, payloads[:2])
+    assert not set_parameter(ros_node, 'rate', -1.0)
+    assert set_parameter(ros_node, 'rate', 20.0)
+    assert set_parameter(ros_node, 'seek', (times[6] - T0) / 1e9)   # skip messages 2..5
+    response = call(ros_node, clients['resume'])
+    assert response.success and response.message == 'playing'
+    assert not call(ros_node, clients['play_next']).success      # only while paused
+    assert ros_node.spin_until(lambda: proc.proc.poll() is not None, 30), proc.output()
+    assert ros_node.spin_until(drained(got), 10.0)
+    assert proc.wait() == 0, proc.output()
+    assert same_payloads(got, payloads[:2] + payloads[6:]), proc.output()
+    assert 'seek to' in proc.output()
+
+
+@pytest.mark.slow
+def test_replay_pause_and_toggle_services_hold_playback(ros_env, ros_node, start_node,
+                                                        tmp_path):
+    from std_srvs.srv import Trigger
+
+    bag, times, payloads, _ = write_replay_bag(tmp_path / 'src')
+    got = []
+    ros_node.create_subscription(String, '/bag_src/chatter', got.append, 100, raw=True)
+    proc = start_node('tetrabot', args=['replay', str(bag), '--topics', '/bag_src/chatter',
+                                        '--wait-for-subscribers', '--wait-timeout', '30'])
+    pause = ros_node.create_client(Trigger, '/tetrabot_player/pause')
+    toggle = ros_node.create_client(Trigger, '/tetrabot_player/toggle_paused')
+    assert ros_node.spin_until(lambda: len(got) >= 1, 20), proc.output()
+    assert call(ros_node, pause).message == 'paused'
+    held = len(got)
+    ros_node.spin_until(lambda: False, 1.0)   # the bag's gaps are <= 0.3 s: paused, none come
+    assert len(got) == held < len(payloads) and proc.proc.poll() is None
+    assert call(ros_node, toggle).message == 'playing'
+    assert ros_node.spin_until(lambda: proc.proc.poll() is not None, 30), proc.output()
+    assert ros_node.spin_until(drained(got), 10.0)
+    assert same_payloads(got, payloads)
+
+
+@pytest.mark.slow
+def test_record_exclude_split_and_qos_override(ros_env, ros_node, start_node, tmp_path):
+    out = tmp_path / 'rec'
+    qos_file = tmp_path / 'qos.yaml'
+    qos_file.write_text('/bag_test/kept:\n  history: keep_last\n  depth: 50\n'
+                        '  reliability: best_effort\n')
+    rec = start_node('tetrabot', args=['record', '-o', str(out), '-e', '^/bag_test/',
+                                       '-x', 'dropped$', '--max-bag-duration', '0.5',
+                                       '--qos-profile-overrides-path', str(qos_file)])
+    kept = ros_node.create_publisher(Int32, '/bag_test/kept', 10)
+    dropped = ros_node.create_publisher(Int32, '/bag_test/dropped', 10)
+    wait_matched(ros_node, [kept])
+    (endpoint,) = ros_node.get_subscriptions_info_by_topic('/bag_test/kept')
+    assert endpoint.qos_profile.reliability == qos.ReliabilityPolicy.BEST_EFFORT
+    for k in range(30):
+        kept.publish(Int32(data=k))
+        dropped.publish(Int32(data=-k))
+        time.sleep(0.05)   # the stimulus: 1.5 s of 20 Hz traffic, across three files
+    assert ros_node.spin_until(lambda: False, 0.3) is False   # let the last ones arrive
+    rec.signal(signal.SIGINT)
+    assert rec.wait(timeout=20) == 0, rec.output()
+    info = read_metadata_yaml(out)
+    assert len(info['relative_file_paths']) >= 3, info['relative_file_paths']
+    assert dropped.get_subscription_count() == 0
+    with AnyReader([out], default_typestore=TS) as bag:
+        got = [bag.deserialize(raw, c.msgtype).data for c, _, raw in bag.messages()]
+    assert got == sorted(got) and len(got) >= 25 and set(got) <= set(range(30))

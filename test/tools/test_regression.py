@@ -274,7 +274,7 @@ def test_live_nodes_replayed_match_offline(start_node, ros_env, ros_node, tmp_pa
                                  lambda m: states.append(dict(zip(m.name, m.position))), 10)
     replay = subprocess.run(
         [executable('tetrabot'), 'replay', str(DATA / 'demo_joy'), '--progress-bar', '0',
-         '--delay', '2',
+         '--wait-for-subscribers', '1', '--wait-timeout', '30',   # the mapper, matched
          '--disable-keyboard-controls', '--remap', f'{NAMESPACE}/joy:={LIVE_NS}/joy'],
         env=ros_env, capture_output=True, text=True, timeout=90)
     assert replay.returncode == 0, replay.stderr

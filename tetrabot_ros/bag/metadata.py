@@ -17,16 +17,24 @@ METADATA_FILE = 'metadata.yaml'
 DEFAULT_ROS_DISTRO = 'jazzy'
 
 
-def bag_info(topics, relative_file_paths, start_ns, end_ns, ros_distro=None, custom_data=None):
+def _span(count, start_ns, end_ns):
+    """Return (start, duration) in ns of ``count`` messages from ``start_ns`` to ``end_ns``."""
+    if not count:
+        return 0, 0
+    return int(start_ns), max(0, int(end_ns) - int(start_ns))
+
+
+def bag_info(topics, files, start_ns, end_ns, ros_distro=None, custom_data=None):
     """
-    Return the ``rosbag2_bagfile_information`` mapping of a one-file MCAP bag.
+    Return the ``rosbag2_bagfile_information`` mapping of an MCAP bag.
 
     ``topics`` is a sequence of objects with ``name``, ``msg_type``,
-    ``serialization_format``, ``qos_profiles``, ``type_hash`` and ``message_count``.
+    ``serialization_format``, ``qos_profiles``, ``type_hash`` and ``message_count``;
+    ``files`` one ``(relative path, start ns, end ns, message count)`` per file,
+    in order (a split recording has several).
     """
     count = sum(t.message_count for t in topics)
-    start = int(start_ns) if count else 0
-    duration = max(0, int(end_ns) - int(start_ns)) if count else 0
+    start, duration = _span(count, start_ns, end_ns)
     return {
         'version': METADATA_VERSION,
         'storage_identifier': 'mcap',
@@ -44,12 +52,12 @@ def bag_info(topics, relative_file_paths, start_ns, end_ns, ros_distro=None, cus
             for t in topics],
         'compression_format': '',
         'compression_mode': '',
-        'relative_file_paths': list(relative_file_paths),
+        'relative_file_paths': [path for path, *_ in files],
         'files': [{'path': path,
-                   'starting_time': {'nanoseconds_since_epoch': start},
-                   'duration': {'nanoseconds': duration},
-                   'message_count': count}
-                  for path in relative_file_paths],
+                   'starting_time': {'nanoseconds_since_epoch': _span(n, first, last)[0]},
+                   'duration': {'nanoseconds': _span(n, first, last)[1]},
+                   'message_count': n}
+                  for path, first, last, n in files],
         'custom_data': dict(custom_data) if custom_data else None,
         'ros_distro': ros_distro or os.environ.get('ROS_DISTRO') or DEFAULT_ROS_DISTRO,
     }

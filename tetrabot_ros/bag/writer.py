@@ -146,19 +146,20 @@ class BagWriter:
         self._writer.start(profile=profile, library=_library_name())
         self.files.append({'path': mcap_path.name, 'start': None, 'end': None, 'count': 0})
         self._file_bytes, self._seen_tell = 0, 0
-        schemas = {}
         for msg_type, (_, encoding, definition) in self._schemas.items():
-            schemas[msg_type] = self._writer.register_schema(
-                name=msg_type, encoding=encoding, data=definition.encode('utf-8'))
-            self._schemas[msg_type] = (schemas[msg_type], encoding, definition)
+            self._register_schema(msg_type, encoding, definition)
         for name, info in self.topics.items():
-            self._channels[name] = self._register_channel(info, schemas[info.msg_type][0]
-                                                          if False else
-                                                          self._schemas[info.msg_type][0])
+            self._register_channel(info)
 
-    def _register_channel(self, info, schema_id):
-        return self._writer.register_channel(
-            topic=info.name, message_encoding=info.serialization_format, schema_id=schema_id,
+    def _register_schema(self, msg_type, encoding, definition):
+        schema_id = self._writer.register_schema(
+            name=msg_type, encoding=encoding, data=definition.encode('utf-8'))
+        self._schemas[msg_type] = (schema_id, encoding, definition)
+
+    def _register_channel(self, info):
+        self._channels[info.name] = self._writer.register_channel(
+            topic=info.name, message_encoding=info.serialization_format,
+            schema_id=self._schemas[info.msg_type][0],
             metadata={'offered_qos_profiles': dump_profiles(info.qos_profiles),
                       'topic_type_hash': info.type_hash})
 
@@ -225,19 +226,14 @@ class BagWriter:
                 definition_encoding, definition = message_definition(msg_type, self._search_paths)
             elif definition == '':
                 definition_encoding = 'unknown'
-            schema_id = self._writer.register_schema(
-                name=msg_type, encoding=definition_encoding, data=definition.encode('utf-8'))
-            self._schemas[msg_type] = (schema_id, definition_encoding, definition)
-        schema_id, definition_encoding, definition = self._schemas[msg_type]
+            self._register_schema(msg_type, definition_encoding, definition)
+        _, definition_encoding, definition = self._schemas[msg_type]
         if type_hash is None:
             type_hash = type_description_hash(msg_type, self._search_paths)
         profiles = [normalize_profile(p) for p in qos_profiles]
-        self._channels[name] = self._writer.register_channel(
-            topic=name, message_encoding=serialization_format, schema_id=schema_id,
-            metadata={'offered_qos_profiles': dump_profiles(profiles),
-                      'topic_type_hash': type_hash})
         info = TopicInfo(name, msg_type, serialization_format, profiles, type_hash, definition,
                          definition_encoding)
+        self._register_channel(info)
         self.topics[name] = info
         self._sequence[name] = 0
         return info
@@ -251,6 +247,9 @@ class BagWriter:
         except KeyError:
             raise KeyError(f'topic {topic} was not added to the bag') from None
         log_time_ns = int(log_time_ns)
+        if (self._max_size or self._max_duration_ns) and self._should_split(log_time_ns):
+            self._split()
+            channel = self._channels[topic]
         if sequence is None:
             sequence = self._sequence[topic]
         self._sequence[topic] = sequence + 1
@@ -258,6 +257,13 @@ class BagWriter:
             channel_id=channel, log_time=log_time_ns, data=bytes(data),
             publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
             sequence=sequence & 0xFFFFFFFF)
+        self._file_bytes += len(data) + 31   # the message record's header
+        current = self.files[-1]
+        current['count'] += 1
+        if current['start'] is None or log_time_ns < current['start']:
+            current['start'] = log_time_ns
+        if current['end'] is None or log_time_ns > current['end']:
+            current['end'] = log_time_ns
         self.topics[topic].message_count += 1
         if self.start_ns is None or log_time_ns < self.start_ns:
             self.start_ns = log_time_ns
@@ -276,14 +282,8 @@ class BagWriter:
         """Write the ``rosbag2`` record, the summary and ``metadata.yaml``; return the info."""
         if self.closed:
             return self.info
-        relative = [self.mcap_path.name]
-        info = bag_info(list(self.topics.values()), relative, self.start_ns or 0,
-                        self.end_ns or 0, self._ros_distro, self._custom_data)
-        self._writer.add_metadata('rosbag2', {'serialized_metadata': dump_info(info)})
-        self._writer.finish()
-        self._stream.flush()
-        os.fsync(self._stream.fileno())
-        self._stream.close()
+        info = self._info()
+        self._finish_file()
         self.closed = True
         if self.directory is not None:
             write_metadata_yaml(self.directory, info)

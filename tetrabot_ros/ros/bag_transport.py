@@ -84,34 +84,26 @@ class Recorder:
     """
 
     def __init__(self, node, writer, topics=(), regex='', exclude_regex='',
-                 include_hidden=False, stop=None):
-        import re
-
+                 include_hidden=False, stop=None, exclude_topics=(), qos_overrides=None):
         from rclpy.expand_topic_name import expand_topic_name
+
+        from tetrabot_ros.bag.selection import TopicSelection
+
+        def expand(names):
+            return [expand_topic_name(t, node.get_name(), node.get_namespace()) for t in names]
 
         self.node = node
         self.writer = writer
         self.stop = stop if stop is not None else StopSignal()
         self.dropped = 0
-        self.requested = {expand_topic_name(t, node.get_name(), node.get_namespace())
-                          for t in topics}
-        self.regex = re.compile(regex) if regex else None
-        self.exclude = re.compile(exclude_regex) if exclude_regex else None
-        self.all = not topics and not regex
-        self.include_hidden = include_hidden
+        self.selection = TopicSelection(expand(topics), regex, exclude_regex,
+                                        expand(exclude_topics), include_hidden)
+        self.qos_overrides = dict(qos_overrides or {})
         self.subscriptions = {}
         self._warned = set()
 
     def _wanted(self, name):
-        if self.exclude is not None and self.exclude.search(name):
-            return False
-        if name in self.requested:
-            return True
-        if self.regex is not None and self.regex.search(name):
-            return True
-        if not self.all:
-            return False
-        return self.include_hidden or not any(p.startswith('_') for p in name.split('/'))
+        return self.selection.wanted(name)
 
     def _warn_once(self, key, text):
         if key not in self._warned:
@@ -148,9 +140,10 @@ class Recorder:
                 self._warn_once(name, f'{err}; {name} is recorded without a definition')
                 self.writer.add_topic(name, types[0], qos_profiles=offers,
                                       type_hash=type_hash, definition='')
+            request = self.qos_overrides.get(name) or adapt_request_to_offers(offers)
             self.subscriptions[name] = self.node.create_subscription(
-                msg_class, name, partial(self._on_message, name),
-                qos_from_dict(adapt_request_to_offers(offers)), raw=True)
+                msg_class, name, partial(self._on_message, name), qos_from_dict(request),
+                raw=True)
             self.node.get_logger().info(f"Subscribed to topic '{name}'")
 
     def _on_message(self, topic, data, info):
@@ -195,25 +188,33 @@ class Recorder:
 
 def record(args):
     """Record until SIGINT, SIGTERM or SIGHUP, then close the bag; return the exit status."""
+    from tetrabot_ros.bag.qos import load_overrides
+
+    overrides = (load_overrides(args.qos_profile_overrides_path)
+                 if args.qos_profile_overrides_path else {})
     stop = StopSignal()
     with routed(stop.trip):  # before the bag exists: it is always closed
         from tetrabot_ros.bag.writer import BagWriter, default_bag_name
 
-        writer = BagWriter(args.output or default_bag_name(), compression=args.compression)
+        writer = BagWriter(args.output or default_bag_name(), compression=args.compression,
+                           max_file_size=args.max_bag_size,
+                           max_file_duration_s=args.max_bag_duration)
         try:
-            _record(args, writer, stop)
+            _record(args, writer, stop, overrides)
         finally:
             info = writer.close()
     where = writer.directory or writer.mcap_path
+    files = len(info['relative_file_paths'])
     try:
         print(f'Recorded {info["message_count"]} messages on '
-              f'{len(info["topics_with_message_count"])} topics to {where}', flush=True)
+              f'{len(info["topics_with_message_count"])} topics to {where}'
+              + (f' ({files} files)' if files > 1 else ''), flush=True)
     except OSError:
         pass  # the terminal went away (SIGHUP); the bag is closed
     return 0
 
 
-def _record(args, writer, stop):
+def _record(args, writer, stop, overrides):
     """
     Spin the recorder until ``stop``, then drain it.
 
@@ -225,7 +226,8 @@ def _record(args, writer, stop):
     failed = []
     with session('tetrabot_recorder', args=['tetrabot_record']) as (node, executor):
         recorder = Recorder(node, writer, args.topics, args.regex, args.exclude_regex,
-                            args.include_hidden_topics, stop=stop)
+                            args.include_hidden_topics, stop=stop,
+                            exclude_topics=args.exclude_topics, qos_overrides=overrides)
         try:
             node.create_timer(max(args.polling_interval, 1) / 1000.0, recorder.discover)
             if args.flush_interval > 0:
@@ -310,15 +312,24 @@ class Player:
     or a stop.
     """
 
-    def __init__(self, reader, args, log=print):
-        from tetrabot_ros.bag.schedule import ReplayScheduler
+    def __init__(self, reader, args, log=print, qos_overrides=None):
+        from tetrabot_ros.bag.schedule import playback_end_ns, ReplayScheduler
+        from tetrabot_ros.bag.selection import TopicSelection
 
         self.reader, self.args, self.log = reader, args, log
         self.start, self.end = reader.start_time_ns, reader.end_time_ns
         self.first = None if self.start is None else self.start + int(args.start_offset * 1e9)
+        until_ns = (int(round(args.playback_until_sec * 1e9)) if args.playback_until_sec >= 0
+                    else args.playback_until_nsec)
+        self.until = playback_end_ns(self.first or 0, args.playback_duration, until_ns)
+        self.selection = TopicSelection(args.topics, args.regex, args.exclude_regex,
+                                        args.exclude_topics)
+        self.qos_overrides = dict(qos_overrides or {})
         self.scheduler = ReplayScheduler(self.first or 0, rate=args.rate,
                                          paused=args.start_paused)
         self.node = None
+        self.executor = None
+        self._seek_to = None
         self.publishers = {}
         self.clock_publisher = None
         self.keyboard = None
@@ -343,19 +354,24 @@ class Player:
         """Toggle pause at the next idle moment; a signal handler (SIGUSR1)."""
         self._requests.append('pause')
 
-    def advertise(self, node):
-        """Create a publisher per playable topic on ``node``; return whether there is one."""
+    def advertise(self, node, executor=None):
+        """
+        Create a publisher per playable topic on ``node``; return whether there is one.
+
+        Also the control services and parameters, served by ``executor`` in :meth:`idle`.
+        """
         from rclpy.qos import QoSProfile, ReliabilityPolicy
 
         from tetrabot_ros.bag.qos import adapt_offer_to_recorded_offers
 
-        self.node, log = node, self.log
-        wanted = set(self.args.topics)
+        self.node, self.executor, log = node, executor, self.log
         topics = self.reader.topics
-        for name in sorted(wanted - set(topics)):
+        for name in sorted(set(self.args.topics) - set(topics)):
             log(f'[WARN] topic {name} is not in the bag')
+        for name in sorted(set(self.qos_overrides) - set(topics)):
+            log(f'[WARN] QoS override for {name}, which is not in the bag')
         for name, info in sorted(topics.items()):
-            if wanted and name not in wanted:
+            if not self.selection.wanted(name):
                 continue
             if info.serialization_format != 'cdr':
                 log(f'[WARN] skipping {name}: serialization {info.serialization_format!r}')
@@ -366,7 +382,9 @@ class Player:
                 log(f'[WARN] skipping {name}: {err}')
                 continue
             qos, mixed = adapt_offer_to_recorded_offers(info.qos_profiles)
-            if mixed:
+            if name in self.qos_overrides:
+                qos = self.qos_overrides[name]
+            elif mixed:
                 log(f'[WARN] {name}: recorded publishers offered different QoS; '
                     'publishing with the default profile')
             self.publishers[name] = node.create_publisher(msg_class, name, qos_from_dict(qos))
@@ -374,13 +392,110 @@ class Player:
             from rosgraph_msgs.msg import Clock
             self.clock_publisher = node.create_publisher(
                 Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE))
+        if self.publishers:
+            self._serve(node)
         return bool(self.publishers)
 
+    def _serve(self, node):
+        """
+        Serve the controls: std_srvs/Trigger services and parameters ``rate``, ``seek``.
+
+        ``seek`` is seconds from the bag's start: setting it plays on from there.
+        """
+        from rcl_interfaces.msg import SetParametersResult
+        from std_srvs.srv import Trigger
+
+        scheduler = self.scheduler
+
+        def trigger(action):
+            def callback(_, response):
+                response.success, response.message = action()
+                return response
+            return callback
+
+        def pause():
+            scheduler.pause()
+            return True, 'paused'
+
+        def resume():
+            scheduler.resume()
+            return True, 'playing'
+
+        def toggle():
+            return True, 'paused' if scheduler.toggle_pause() else 'playing'
+
+        def play_next():
+            if not scheduler.paused:
+                return False, 'not paused: play_next plays one message while paused'
+            self._play_next = True
+            return True, 'the next message goes out'
+
+        for name, action in (('pause', pause), ('resume', resume), ('toggle_paused', toggle),
+                             ('play_next', play_next)):
+            node.create_service(Trigger, f'~/{name}', trigger(action))
+        node.declare_parameter('rate', float(scheduler.rate))
+        node.declare_parameter('seek', -1.0)
+
+        def on_set(parameters):
+            for parameter in parameters:
+                if parameter.name == 'rate':
+                    if not isinstance(parameter.value, float) or not parameter.value > 0:
+                        return SetParametersResult(
+                            successful=False, reason='rate must be a number > 0')
+                elif parameter.name == 'seek':
+                    if not isinstance(parameter.value, float) or parameter.value < 0:
+                        return SetParametersResult(
+                            successful=False, reason='seek is seconds >= 0 from the bag start')
+            for parameter in parameters:
+                if parameter.name == 'rate':
+                    scheduler.set_rate(parameter.value)
+                elif parameter.name == 'seek':
+                    self._seek_to = min(self.start + int(parameter.value * 1e9), self.end)
+            return SetParametersResult(successful=True)
+
+        node.add_on_set_parameters_callback(on_set)
+
+    def wait_for_subscribers(self, count, timeout, stop):
+        """
+        Hold bag time until every publisher matched ``count`` subscribers.
+
+        Return the topics (as published, remapped) still short of them after
+        ``timeout`` s (0: no limit), or [] once all have matched or at a stop.
+        """
+        deadline = time.monotonic() + timeout if timeout > 0 else None
+
+        def short():
+            return sorted(p.topic_name for p in self.publishers.values()
+                          if p.get_subscription_count() < count)
+        missing = short()
+        if missing:
+            self.log(f'[INFO] waiting for {count} subscriber(s) on {", ".join(missing)}')
+        while missing and not stop.is_set():
+            if deadline is not None and time.monotonic() >= deadline:
+                return missing
+            self.scheduler.jump_to(self.first)
+            self.idle()
+            time.sleep(0.01)
+            missing = short()
+        self.scheduler.jump_to(self.first)
+        return []
+
     def run(self, stop):
-        """Play (each loop after ``delay``) until the end or ``stop``; then let acks arrive."""
+        """
+        Play (each loop after ``delay``) until the end or ``stop``; then let acks arrive.
+
+        Return the exit status: 1 if ``--wait-for-subscribers`` timed out.
+        """
         if not self.args.disable_keyboard_controls and sys.stdin.isatty():
             self.keyboard = Keyboard(sys.stdin)
         try:
+            if self.args.wait_for_subscribers:
+                missing = self.wait_for_subscribers(self.args.wait_for_subscribers,
+                                                    self.args.wait_timeout, stop)
+                if missing:
+                    self.log(f'[ERROR] no {self.args.wait_for_subscribers} subscriber(s) '
+                             f'within {self.args.wait_timeout:g} s on: {", ".join(missing)}')
+                    return 1
             if self.args.start_paused:
                 self.log('[INFO] Paused: space (or SIGUSR1) resumes')
             while not stop.is_set():
@@ -392,6 +507,7 @@ class Player:
             if self.clock_publisher is not None:
                 self.publish_clock(self.scheduler.bag_now())
             self.wait_for_all_acked()  # the last messages must not die with the process
+            return 0
         finally:
             if self.keyboard is not None:
                 self.keyboard.restore()
@@ -408,29 +524,52 @@ class Player:
         self.scheduler.jump_to(self.first)
 
     def _play_once(self, stop):
-        """Publish the bag once from ``first``, paced by the scheduler."""
-        from tetrabot_ros.bag.schedule import paced
+        """Publish the bag once from ``first`` (or a seek's time) to the end or ``until``."""
+        start, matched = self.first, set()
+        while start is not None:
+            start = self._play_from(start, stop, matched)
+
+    def _play_from(self, start, stop, matched):
+        """Publish from bag time ``start``, paced; return where a seek goes on, else None."""
+        from tetrabot_ros.bag.schedule import paced, read_ahead, until
 
         scheduler = self.scheduler
-        messages = self.reader.messages(topics=self.publishers, start_time_ns=self.first)
-        matched = set()
-        for message in paced(messages, scheduler, should_stop=stop.is_set, idle=self.idle,
-                             release=self._release):
-            if message.topic not in matched:  # bag time waits for discovery
-                matched.add(message.topic)
-                was_paused = scheduler.paused
-                scheduler.pause()
-                self.wait_matched(message.topic)
-                if not was_paused:
-                    scheduler.resume()
-            self.publishers[message.topic].publish(message.data)
-            self.published += 1
+        scheduler.jump_to(start)
+        messages = read_ahead(until(self.reader.messages(
+            topics=self.publishers, start_time_ns=start), self.until),
+            self.args.read_ahead_queue_size)
+        try:
+            for message in paced(messages, scheduler, idle=self.idle, release=self._release,
+                                 should_stop=lambda: stop.is_set() or self._seek_to is not None):
+                self._play(message, matched)
+        finally:
+            messages.close()
+        seek, self._seek_to = self._seek_to, None
+        if seek is not None and not stop.is_set():
+            self.log(f'[INFO] seek to {(seek - self.start) / 1e9:.3f} s')
+            return seek
+        return None
+
+    def _play(self, message, matched):
+        """Publish one message; the first of a topic waits for its discovery."""
+        scheduler = self.scheduler
+        if message.topic not in matched:  # bag time waits for discovery
+            matched.add(message.topic)
+            was_paused = scheduler.paused
+            scheduler.pause()
+            self.wait_matched(message.topic)
+            if not was_paused:
+                scheduler.resume()
+        self.publishers[message.topic].publish(message.data)
+        self.published += 1
 
     def idle(self):
         """Between messages: handle keys and SIGUSR1, publish /clock, show progress."""
         from tetrabot_ros.bag.schedule import format_progress
 
         scheduler = self.scheduler
+        if self.executor is not None:
+            self.executor.spin_once(timeout_sec=0)   # the services and parameters
         keys = self._requests + (self.keyboard.keys() if self.keyboard is not None else [])
         self._requests = []
         for key in keys:
@@ -502,8 +641,12 @@ def replay(args):
     def log(text):
         print(text, file=sys.stderr, flush=True)
 
+    from tetrabot_ros.bag.qos import load_overrides
+
     remaps = parse_remaps(args.remap)
-    player = Player(open_bag(args.bag), args, log)
+    overrides = (load_overrides(args.qos_profile_overrides_path)
+                 if args.qos_profile_overrides_path else {})
+    player = Player(open_bag(args.bag), args, log, overrides)
     player.report_problems()
     if player.start is None:
         log(f'[WARN] {args.bag}: no messages to play')
@@ -513,11 +656,12 @@ def replay(args):
         ros_args += ['--remap', f'{old}:={new}']
     stop = StopSignal()
     extra = {signal.SIGUSR1: player.request_pause_toggle} if hasattr(signal, 'SIGUSR1') else {}
-    with routed(stop.trip, extra=extra), session('tetrabot_player', args=ros_args) as (node, _):
-        if not player.advertise(node):
+    with routed(stop.trip, extra=extra), session('tetrabot_player', args=ros_args) as (
+            node, executor):
+        if not player.advertise(node, executor):
             log('[WARN] nothing to play')
             return 0
-        player.run(stop)
+        status = player.run(stop)
     player.report_problems()
     log(f'[INFO] Published {player.published} messages')
-    return 0
+    return status
