@@ -119,6 +119,14 @@ def test_a_wrong_command_line_value_names_the_argument(start_node):
     assert_fatal(proc, 'limb_length must be of type float; -p limb_length:=abc sets it')
 
 
+@pytest.mark.ros   # a node process that stops at start-up: quick
+def test_a_command_line_value_a_node_section_shadows_stops_the_node(start_node):
+    """``-p backend:=...`` after tetrabot.yaml + driver.yaml would run on the mock."""
+    proc = start_node('pressure_driver', '--params-file', str(CONFIG / 'tetrabot.yaml'),
+                      '--params-file', str(CONFIG / 'driver.yaml'), '-p', 'backend:=nidaqmx')
+    assert_fatal(proc, '-p backend:=nidaqmx does not take effect', 'driver.yaml', "'mock'")
+
+
 @pytest.mark.ros   # a node process and one service call: quick
 def test_good_layers_still_start(start_node, tmp_path, ros_node):
     from rcl_interfaces.srv import GetParameters

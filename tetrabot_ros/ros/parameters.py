@@ -477,17 +477,38 @@ def _wrong_type(node, name, expected):
     return None
 
 
+def _shadowed_p(node, name):
+    """
+    Return why a ``-p`` value for ``name`` does not take effect, or None.
+
+    rclpy applies the node keys in the order they first appear, so a ``-p`` (key
+    ``/**``) after a file whose ``/**`` came first loses to that file's
+    ``/**/node`` section: ``-p backend:=nidaqmx`` would silently run on the mock.
+    """
+    sources = parameter_sources(LAYERS, node.get_fully_qualified_name(), name)
+    given = [(v, s) for v, s in sources if s.startswith('-p ')]
+    if not given or sources[-1][1].startswith('-p ') or sources[-1][0] == given[-1][0]:
+        return None
+    return (f'{given[-1][1]} does not take effect: {sources[-1][1]} sets {name} to '
+            f'{sources[-1][0]!r} under a node key, which rclpy applies over -p; give the '
+            f'value in a params file after {sources[-1][1]}, under the same node key')
+
+
 def check_overrides(node, names=None):
     """
     Raise ConfigError if a value given for a parameter has a type other than declared.
 
-    ``names``: the parameters to check (default: every declared one). The message
-    names the parameter, the params file (or ``-p`` argument) and the type expected.
+    Also if a ``-p`` value is shadowed by a node section of a params file. ``names``:
+    the parameters to check (default: every declared one). The message names the
+    parameter, the params file (or ``-p`` argument) and what to do.
     """
     from rcl_interfaces.msg import ParameterType
     from rclpy.parameter import Parameter
 
     for name in node.list_parameters([], 0).names if names is None else names:
+        shadowed = _shadowed_p(node, name)
+        if shadowed:
+            raise ConfigError(shadowed)
         desc = node.describe_parameter(name)
         if desc.dynamic_typing or desc.type == ParameterType.PARAMETER_NOT_SET:
             continue
