@@ -23,6 +23,7 @@ console_scripts = [
     'gait_generator = tetrabot_ros.ros.gait_generator:main',
     'robot_markers = tetrabot_ros.ros.robot_markers:main',
     'operator_console = tetrabot_ros.ros.operator_console:main',
+    'twin = tetrabot_ros.ros.twin:main',
 ]
 
 # The PyPI builds of ROS 2 Jazzy, for machines without ROS from apt.

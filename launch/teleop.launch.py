@@ -3,7 +3,7 @@ Teleop graph: joystick, joystick_mapper, gait_generator, pressure driver, marker
 
 ros2 launch tetrabot_ros teleop.launch.py [namespace:=robot1] [use_sim_time:=false]
     [joy:=true] [daq_joystick:=false] [driver:=true] [backend:=mock] [markers:=true]
-    [depth:=false] [console:=false] [teleop_config:=teleop.yaml]
+    [depth:=false] [console:=false] [twin:=false] [teleop_config:=teleop.yaml]
     [mock.fault:=link_lost mock.fault_after:=N]
     [can.interface:=virtual can.channel:=NAME can.simulate_board:=true]
 
@@ -33,10 +33,11 @@ ARGUMENTS = (
     ('joy_device', '0', 'joy_node device_id'),
     ('daq_joystick', 'false', "start daq_joystick (the console's trimpot joystick)"),
     ('driver', 'true', 'start pressure_driver'),
-    ('backend', 'mock', 'pressure_driver backend: mock, nidaqmx or can'),
+    ('backend', 'mock', 'pressure_driver backend: mock, nidaqmx, can or sim (+ the twin)'),
     ('markers', 'true', 'start robot_markers (RViz: config/tetrabot.rviz)'),
     ('depth', 'false', 'start stereo_camera and stereo_depth'),
     ('console', 'false', 'start operator_console, the browser console (README)'),
+    ('twin', 'false', 'start the twin node, the MuJoCo robot (backend:=sim starts it)'),
     ('teleop_config', 'teleop.yaml',
      'params file of joystick_mapper and gait_generator (a name in config/ or a path)'),
     # pressure_driver backend options; empty: config/driver.yaml's value.
@@ -61,7 +62,7 @@ def _tetrabot_nodes(context):
     config_dir = os.path.join(get_package_share_directory(PACKAGE), 'config')
     switches = {name: _is_true(context, name) for name in graph.SWITCHES}
     nodes = []
-    for executable in graph.enabled(switches):
+    for executable in graph.enabled(switches, LaunchConfiguration('backend').perform(context)):
         params = graph.params_files(
             executable, config_dir, LaunchConfiguration('teleop_config').perform(context),
             daq_joystick=switches['daq_joystick'])

@@ -95,6 +95,7 @@ CASES = {
     'mock+depth': (DAQ + ('depth:=true',), {'daq_joystick': True, 'depth': True}),
     'can': (DAQ + ('backend:=can', 'can.interface:=virtual', 'can.simulate_board:=true'),
             {'daq_joystick': True}),
+    'sim': (DAQ + ('backend:=sim',), {'daq_joystick': True, 'twin': True}),
 }
 RATE_HZ, RATE_TOLERANCE = 100.0, 0.10    # pressure/command: the gait's rate_hz +- 10 %
 STOP_S = 5.0                             # Ctrl-C ends every process within this
@@ -158,8 +159,8 @@ def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(case, lab, tm
     if case == 'can':   # a virtual bus of this test's own
         arguments += (f'can.channel:=launch-{uuid.uuid4().hex[:8]}',)
     g = Graph(children, env, tmp_path, arguments, switches)
-    if case == 'can':
-        assert 'backend can' in g.launch.output()
+    if case in ('can', 'sim'):
+        assert f'backend {case}' in g.launch.output()
     rates = g.rates()
     print(f'{case}: pressure/command {rates} Hz')
     _check_rate(rates)

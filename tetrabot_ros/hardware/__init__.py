@@ -15,6 +15,7 @@ BACKENDS = {
     'mock': ('tetrabot_ros.hardware.mock', 'MockBackend'),
     'nidaqmx': ('tetrabot_ros.hardware.daqmx', 'NidaqmxBackend'),
     'can': ('tetrabot_ros.hardware.canbus', 'CanBackend'),
+    'sim': ('tetrabot_ros.hardware.sim', 'SimBackend'),
 }
 
 __all__ = ['BACKENDS', 'Backend', 'BackendError', 'BackendUnavailable', 'ChannelConfigError',

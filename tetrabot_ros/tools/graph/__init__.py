@@ -16,6 +16,7 @@ NODES = (
     ('daq_joystick', ('daq_joystick.yaml',), 'daq_joystick'),
     ('joystick_mapper', ('teleop.yaml',), None),
     ('gait_generator', ('teleop.yaml',), None),
+    ('twin', (), 'twin'),
     ('pressure_driver', ('driver.yaml',), 'driver'),
     ('robot_markers', (), 'markers'),
     ('stereo_camera', ('stereo.yaml',), 'depth'),
@@ -25,7 +26,10 @@ NODES = (
 
 #: Default of each switch.
 SWITCHES = {'daq_joystick': False, 'driver': True, 'markers': True, 'depth': False,
-            'console': False}
+            'console': False, 'twin': False}
+
+#: The driver backend whose "hardware" is the twin node: it starts the twin too.
+TWIN_BACKEND = 'sim'
 
 #: Nodes restarted when they exit, with the delay in s: pressure_driver exits 1 on a
 #: backend loss, and a fresh driver writes the safe pressure at start-up (its only
@@ -37,9 +41,10 @@ RESPAWN = {'pressure_driver': 2.0}
 DAQ_MAPPER_CONFIG = 'daq_console.yaml'
 
 
-def enabled(switches=None):
+def enabled(switches=None, backend=None):
     """Return the executables that run with ``switches`` (missing ones take SWITCHES)."""
     on = dict(SWITCHES, **(switches or {}))
+    on['twin'] = on['twin'] or (on['driver'] and backend == TWIN_BACKEND)
     return [exe for exe, _, switch in NODES if switch is None or on[switch]]
 
 
