@@ -911,3 +911,60 @@ def test_bad_qos_override_file_exits_1_naming_the_line(tmp_path, capsys):
         assert main(argv + ['--qos-profile-overrides-path', str(qos)]) == 1
         assert f'{qos}:3: unknown QoS reliability' in capsys.readouterr().err
     assert not (tmp_path / 'rec').exists()   # refused before anything is created
+
+
+# --- issue 13 item 6: the writer's own MCAP records --------------------------------------
+
+def drive_mcap_writer(writer):
+    """Make the same calls on ``writer``: two schemas and channels, many chunks."""
+    writer.start(profile='ros2', library='test')
+    string = writer.register_schema(STRING, 'ros2msg', definition(STRING).encode())
+    chatter = writer.register_channel('/chatter', 'cdr', string, {'offered_qos_profiles': 'q'})
+    for k in range(300):
+        t = T0 + k * 10_000_000 - (k % 7 == 3) * 25_000_000   # some out of log-time order
+        writer.add_message(chatter, t, cdr(STRING, data=f'hello {k}' * (k % 5)), t - 9, k)
+        if k == 100:
+            joints = writer.register_channel(
+                '/joints', 'cdr', writer.register_schema(JOINTS, 'ros2msg', b''), {})
+        if k > 100:
+            writer.add_message(joints, t + 1, joint_state(k), t, 2**32 - 1 - k)
+        if k == 200:
+            writer.flush()
+    writer.add_metadata('rosbag2', {'serialized_metadata': 'x: 1'})
+    writer.finish()
+
+
+@pytest.mark.parametrize('compression', ['zstd', 'lz4', 'none'])
+def test_mcap_stream_writes_the_bytes_mcaps_writer_writes(tmp_path, compression):
+    """Write with BagWriter's McapStream the bytes of mcap.writer.Writer, CRCs valid."""
+    from tetrabot_ros.bag.writer import McapStream
+
+    ours, theirs = tmp_path / 'ours.mcap', tmp_path / 'theirs.mcap'
+    with open(ours, 'wb') as stream:
+        drive_mcap_writer(McapStream(stream, chunk_size=2000, compression=compression))
+    with open(theirs, 'wb') as stream:
+        kind = {'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
+                'none': CompressionType.NONE}[compression]
+        drive_mcap_writer(Writer(stream, chunk_size=2000, compression=kind))
+    data = ours.read_bytes()
+    assert data == theirs.read_bytes()
+    with open(ours, 'rb') as stream:
+        reader = make_reader(stream, validate_crcs=True)
+        summary = reader.get_summary()
+        assert len(summary.chunk_indexes) > 10
+        assert summary.statistics.message_count == 300 + 199
+        indexed = [(m.channel_id, m.log_time, m.sequence, m.data)
+                   for _, _, m in reader.iter_messages(log_time_order=False)]
+    assert len(indexed) == 499 and indexed[-1][2] == 2**32 - 1 - 299
+    bag = open_bag(ours)
+    assert bag.problems == [] and bag.message_count == 499
+
+
+def test_writer_takes_bytearray_and_memoryview_of_any_item_size(tmp_path):
+    """Stored are the bytes of the buffer, whatever its item size."""
+    values = np.arange(3, dtype=np.float64)
+    with BagWriter(tmp_path / 'views', compression='none') as bag:
+        bag.add_topic('/v', STRING, definition=definition(STRING))
+        bag.write('/v', memoryview(values), T0)
+        bag.write('/v', bytearray(b'abc'), T0 + 1)
+    assert [m.data for m in open_bag(tmp_path / 'views')] == [values.tobytes(), b'abc']

@@ -35,6 +35,7 @@ from tetrabot_ros.bag.writer import TopicInfo
 
 MAGIC = b'\x89MCAP0\r\n'
 _ZSTD_MAGIC = b'\x28\xb5\x2f\xfd'
+_MESSAGE_FIELDS = struct.Struct('<HIQQ')   # channel, sequence, log time, publish time
 _OPCODES = {0x01: 'header', 0x02: 'footer', 0x03: 'schema', 0x04: 'channel', 0x05: 'message',
             0x06: 'chunk', 0x07: 'message index', 0x08: 'chunk index', 0x09: 'attachment',
             0x0A: 'attachment index', 0x0B: 'statistics', 0x0C: 'metadata',
@@ -315,42 +316,50 @@ class BagReader:
     def _scan(self, path, summary, wanted, count=False):
         """Linear scan of one file; fills ``summary`` when ``count``, yields BagMessage."""
         from mcap.data_stream import ReadDataStream
-        from mcap.records import Channel, Chunk, Message, Metadata, Schema
+        from mcap.records import Channel, Chunk, Metadata, Schema
 
         channels = dict(summary.channels)
         schemas = dict(summary.schemas)
+        topics = {}   # channel id: (topic, type name), while no schema or channel comes
         heap = []
 
         def parse(cls, body, *length):
             return cls.read(ReadDataStream(io.BytesIO(bytes(body))), *length)
 
+        def topic_and_type(channel_id):
+            channel = channels.get(channel_id)
+            if channel is None:
+                raise ValueError(f'unknown channel {channel_id}')
+            schema = schemas.get(channel.schema_id)
+            type_name = schema.name if schema is not None else ''
+            try:
+                type_name = normalize_type(type_name)
+            except ValueError:
+                pass
+            return channel.topic, type_name
+
         def handle(opcode, body):
             """Process a schema, channel or message record; return a BagMessage or None."""
+            if opcode == 0x05:
+                if len(body) < 22:
+                    raise ValueError('shorter than its fixed fields')
+                channel_id, _, log_time, publish_time = _MESSAGE_FIELDS.unpack_from(body)
+                named = topics.get(channel_id)
+                if named is None:
+                    named = topics[channel_id] = topic_and_type(channel_id)
+                if count:
+                    summary.count(channel_id, log_time)
+                if wanted is not None and named[0] not in wanted:
+                    return None
+                return BagMessage(named[0], named[1], bytes(body[22:]), log_time, publish_time)
             if opcode == 0x03:
                 schema = parse(Schema, body)
                 schemas[schema.id] = summary.schemas[schema.id] = schema
+                topics.clear()
             elif opcode == 0x04:
                 channel = parse(Channel, body)
                 channels[channel.id] = summary.channels[channel.id] = channel
-            elif opcode == 0x05:
-                if len(body) < 22:
-                    raise ValueError('shorter than its fixed fields')
-                record = parse(Message, body, len(body))
-                channel = channels.get(record.channel_id)
-                if channel is None:
-                    raise ValueError(f'unknown channel {record.channel_id}')
-                if count:
-                    summary.count(record.channel_id, record.log_time)
-                if wanted is not None and channel.topic not in wanted:
-                    return None
-                schema = schemas.get(channel.schema_id)
-                type_name = schema.name if schema is not None else ''
-                try:
-                    type_name = normalize_type(type_name)
-                except ValueError:
-                    pass
-                return BagMessage(channel.topic, type_name, record.data, record.log_time,
-                                  record.publish_time)
+                topics.clear()
             elif opcode == 0x0C and count:
                 record = parse(Metadata, body)
                 if record.name == 'rosbag2' and 'serialized_metadata' in record.metadata:

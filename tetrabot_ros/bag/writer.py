@@ -16,8 +16,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 import os
 from pathlib import Path
+import struct
 import time
-from typing import Any, Dict, Iterable, List, Optional, Sequence, Union
+from typing import Any, BinaryIO, Callable, Dict, Iterable, List, Optional, Sequence, Union
+import zlib
 
 from tetrabot_ros.bag.metadata import bag_info, dump_info, write_metadata_yaml
 from tetrabot_ros.bag.msgdefs import message_definition, normalize_type, type_description_hash
@@ -72,6 +74,201 @@ def _make_folder(path, empty=False):
         raise type(err)(f'cannot create the folder {path}: {err.strerror or err}') from None
 
 
+_MAGIC = b'\x89MCAP0\r\n'
+_MESSAGE = struct.Struct('<BQHIQQ')   # opcode 0x05, length, channel, sequence, log, publish
+
+
+def _compressor(compression: str) -> Callable[[bytes], bytes]:
+    """Return the chunk compressor mcap's writer uses for ``compression``."""
+    if compression == 'zstd':
+        import zstandard
+        return zstandard.compress
+    if compression == 'lz4':
+        import lz4.frame
+        return lz4.frame.compress
+    return bytes
+
+
+class McapStream:
+    """
+    Write an MCAP file: the same bytes as ``mcap.writer.Writer`` with its defaults, faster.
+
+    Same methods, same records (chunked; schemas and channels in the chunk and repeated
+    in the summary; message, chunk and metadata indexes; statistics; summary offsets;
+    chunk and summary CRCs). mcap's writer builds each message record with about twenty
+    Python calls; here a message is one ``struct`` pack appended to the open chunk's
+    ``bytearray`` and one index append, and the chunk's times and counts are taken
+    when it is closed. Records written once per chunk or file use mcap's own record
+    classes. ``compression`` is ``zstd``, ``lz4`` or ``none``.
+    """
+
+    def __init__(self, stream: BinaryIO, chunk_size: int = 1024 * 1024,
+                 compression: str = 'zstd') -> None:
+        """Write to ``stream`` (binary, at its start); chunks close past ``chunk_size`` bytes."""
+        self._stream = stream
+        self._chunk_size = chunk_size
+        self._compression = '' if compression == 'none' else compression
+        self._compress = _compressor(compression)
+        self._chunk = bytearray()
+        self._index: Dict[int, List[int]] = {}   # channel: [log time, offset, log time, ...]
+        self._chunk_extra = 0   # bytes of schema and channel records in the open chunk
+        self._schemas: List[Any] = []
+        self._channels: List[Any] = []
+        self._counts: Dict[int, int] = {}
+        self._chunk_indexes: List[Any] = []
+        self._metadata_indexes: List[Any] = []
+        self._closed_count = 0
+        self._times: List[int] = []   # start and end log time of each closed chunk
+
+    def _put(self, record: Any, chunk: bool = False) -> int:
+        """Append mcap record object ``record`` to the file, or the open chunk; its length."""
+        from mcap.data_stream import RecordBuilder
+        builder = RecordBuilder()
+        record.write(builder)
+        data = builder.end()
+        if chunk:
+            self._chunk += data
+        else:
+            self._stream.write(data)
+        return len(data)
+
+    def start(self, profile: str = '', library: str = '') -> None:
+        """Write the magic and the header."""
+        from mcap.records import Header
+        self._stream.write(_MAGIC)
+        self._put(Header(profile, library))
+
+    def register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        """Add a schema (to the open chunk and the summary); return its id."""
+        from mcap.records import Schema
+        schema = Schema(id=len(self._schemas) + 1, data=data, encoding=encoding, name=name)
+        self._schemas.append(schema)
+        self._chunk_extra += self._put(schema, chunk=True)
+        self._maybe_close_chunk()
+        return schema.id
+
+    def register_channel(self, topic: str, message_encoding: str, schema_id: int,
+                         metadata: Optional[Dict[str, str]] = None) -> int:
+        """Add a channel (to the open chunk and the summary); return its id."""
+        from mcap.records import Channel
+        channel = Channel(id=len(self._channels) + 1, topic=topic,
+                          message_encoding=message_encoding, schema_id=schema_id,
+                          metadata=dict(metadata or {}))
+        self._channels.append(channel)
+        self._chunk_extra += self._put(channel, chunk=True)
+        self._maybe_close_chunk()
+        return channel.id
+
+    def add_message(self, channel_id: int, log_time: int, data: Union[bytes, memoryview],
+                    publish_time: int, sequence: int = 0) -> None:
+        """Append a message record to the open chunk; close the chunk once it is full."""
+        chunk = self._chunk
+        index = self._index.get(channel_id)
+        if index is None:
+            index = self._index[channel_id] = []
+        index += (log_time, len(chunk))
+        chunk += _MESSAGE.pack(0x05, 22 + len(data), channel_id, sequence, log_time,
+                               publish_time)
+        chunk += data
+        if len(chunk) > self._chunk_size:
+            self._close_chunk()
+
+    def _maybe_close_chunk(self):
+        if len(self._chunk) > self._chunk_size:
+            self._close_chunk()
+
+    def _close_chunk(self):
+        """Write the open chunk (if it has a message), its message indexes; index it."""
+        from mcap.records import Chunk, ChunkIndex
+        if not self._index:
+            return
+        data = bytes(self._chunk)
+        start = min(min(index[0::2]) for index in self._index.values())
+        end = max(max(index[0::2]) for index in self._index.values())
+        compressed = self._compress(data)
+        offset = self._stream.tell()
+        length = self._put(Chunk(
+            compression=self._compression, data=compressed, message_start_time=start,
+            message_end_time=end, uncompressed_crc=zlib.crc32(data),
+            uncompressed_size=len(data)))
+        offsets, position = {}, offset + length
+        for channel_id, index in self._index.items():
+            offsets[channel_id] = position
+            count = len(index) // 2
+            self._counts[channel_id] = self._counts.get(channel_id, 0) + count
+            self._closed_count += count
+            record = struct.pack(f'<BQHI{len(index)}Q', 0x07, 6 + 8 * len(index), channel_id,
+                                 8 * len(index), *index)
+            self._stream.write(record)
+            position += len(record)
+        self._chunk_indexes.append(ChunkIndex(
+            message_start_time=start, message_end_time=end, chunk_start_offset=offset,
+            chunk_length=length, message_index_offsets=offsets,
+            message_index_length=position - offset - length, compression=self._compression,
+            compressed_size=len(compressed), uncompressed_size=len(data)))
+        self._times += (start, end)
+        self._chunk = bytearray()
+        self._index = {}
+        self._chunk_extra = 0
+
+    @property
+    def size(self) -> int:
+        """Bytes of the file so far, counting the open chunk's message records uncompressed."""
+        return self._stream.tell() + len(self._chunk) - self._chunk_extra
+
+    def add_metadata(self, name: str, data: Dict[str, str]) -> None:
+        """Write a metadata record (outside chunks) and index it."""
+        from mcap.records import Metadata, MetadataIndex
+        offset = self._stream.tell()
+        length = self._put(Metadata(name=name, metadata=data))
+        self._metadata_indexes.append(MetadataIndex(offset=offset, length=length, name=name))
+
+    def flush(self) -> None:
+        """Write the open chunk, if it has a message, and flush the stream."""
+        self._close_chunk()
+        self._stream.flush()
+
+    def finish(self) -> None:
+        """Write the last chunk, data end, the summary, the footer and the magic."""
+        from mcap.data_stream import RecordBuilder
+        from mcap.opcode import Opcode
+        from mcap.records import DataEnd, Footer, Statistics, SummaryOffset
+        self._close_chunk()
+        self._put(DataEnd(0))
+        summary_start = self._stream.tell()
+        builder = RecordBuilder()
+        statistics = Statistics(
+            attachment_count=0, channel_count=len(self._channels),
+            channel_message_counts=self._counts, chunk_count=len(self._chunk_indexes),
+            message_count=self._closed_count, metadata_count=len(self._metadata_indexes),
+            message_start_time=min(self._times[0::2], default=0),
+            message_end_time=max(self._times[1::2], default=0),
+            schema_count=len(self._schemas))
+        offsets = []
+        for opcode, records in ((Opcode.SCHEMA, self._schemas),
+                                (Opcode.CHANNEL, self._channels),
+                                (Opcode.STATISTICS, [statistics]),
+                                (Opcode.CHUNK_INDEX, self._chunk_indexes),
+                                (Opcode.ATTACHMENT_INDEX, []),
+                                (Opcode.METADATA_INDEX, self._metadata_indexes)):
+            group_start = builder.count
+            for record in records:
+                record.write(builder)
+            offsets.append(SummaryOffset(group_opcode=opcode,
+                                         group_start=summary_start + group_start,
+                                         group_length=builder.count - group_start))
+        summary_offset_start = summary_start + builder.count
+        for offset in offsets:
+            offset.write(builder)
+        summary = builder.end()
+        crc = zlib.crc32(struct.pack('<BQQQ', Opcode.FOOTER, 20, summary_start,
+                                     summary_offset_start), zlib.crc32(summary))
+        self._stream.write(summary)
+        self._put(Footer(summary_start=summary_start, summary_offset_start=summary_offset_start,
+                         summary_crc=crc))
+        self._stream.write(_MAGIC)
+
+
 class BagWriter:
     """
     Record messages (already CDR-serialized) into an MCAP bag.
@@ -96,8 +293,6 @@ class BagWriter:
         if compression not in COMPRESSIONS:
             raise ValueError(f'compression must be one of {COMPRESSIONS}, not {compression!r}')
         require_extra('mcap', *_COMPRESSION_MODULES[compression])
-        from mcap.well_known import Profile
-        from mcap.writer import CompressionType, Writer
 
         if max_file_size < 0 or max_file_duration_s < 0:
             raise ValueError('the maximum file size and duration must not be negative')
@@ -120,15 +315,11 @@ class BagWriter:
         self._custom_data = custom_data
         self._max_size = int(max_file_size)
         self._max_duration_ns = int(round(max_file_duration_s * 1e9))
-        self._mcap = (Writer, Profile.ROS2, chunk_size, {
-            'zstd': CompressionType.ZSTD, 'lz4': CompressionType.LZ4,
-            'none': CompressionType.NONE}[compression])
+        self._mcap = (chunk_size, compression)
         self.topics: Dict[str, TopicInfo] = {}
         self._channels: Dict[str, int] = {}
         self._schemas: Dict[str, Any] = {}
         self._sequence: Dict[str, int] = {}
-        self.start_ns: Optional[int] = None
-        self.end_ns: Optional[int] = None
         self.files: List[Dict[str, Any]] = []   # per file: path, start, end, count
         self.closed = False
         self.info: Optional[Dict[str, Any]] = None
@@ -136,16 +327,15 @@ class BagWriter:
 
     def _open_file(self, mcap_path):
         """Start ``mcap_path`` (a new file of the bag) with every schema and channel so far."""
-        writer_class, profile, chunk_size, kind = self._mcap
+        chunk_size, compression = self._mcap
         try:
             self._stream = open(mcap_path, 'xb')
         except OSError as err:
             raise type(err)(f'cannot write {mcap_path}: {err.strerror or err}') from None
         self.mcap_path = mcap_path
-        self._writer = writer_class(self._stream, chunk_size=chunk_size, compression=kind)
-        self._writer.start(profile=profile, library=_library_name())
+        self._writer = McapStream(self._stream, chunk_size, compression)
+        self._writer.start(profile='ros2', library=_library_name())
         self.files.append({'path': mcap_path.name, 'start': None, 'end': None, 'count': 0})
-        self._file_bytes, self._seen_tell = 0, 0
         for msg_type, (_, encoding, definition) in self._schemas.items():
             self._register_schema(msg_type, encoding, definition)
         for name, info in self.topics.items():
@@ -163,20 +353,13 @@ class BagWriter:
             metadata={'offered_qos_profiles': dump_profiles(info.qos_profiles),
                       'topic_type_hash': info.type_hash})
 
-    def _file_size(self):
-        """Bytes of the current file, counting the chunk in progress uncompressed."""
-        tell = self._stream.tell()
-        if tell != self._seen_tell:   # a chunk went out: what was pending is in the file
-            self._seen_tell, self._file_bytes = tell, 0
-        return tell + self._file_bytes
-
     def _should_split(self, log_time_ns):
         current = self.files[-1]
         if not current['count']:
             return False
         if self._max_duration_ns and log_time_ns - current['start'] >= self._max_duration_ns:
             return True
-        return bool(self._max_size) and self._file_size() >= self._max_size
+        return bool(self._max_size) and self._writer.size >= self._max_size
 
     def _finish_file(self):
         """Write the current file's ``rosbag2`` record and summary, and close it."""
@@ -197,6 +380,16 @@ class BagWriter:
                          for f in self.files],
                         self.start_ns or 0, self.end_ns or 0, self._ros_distro,
                         self._custom_data)
+
+    @property
+    def start_ns(self) -> Optional[int]:
+        """Return the earliest log time written, None before the first message."""
+        return min((f['start'] for f in self.files if f['count']), default=None)
+
+    @property
+    def end_ns(self) -> Optional[int]:
+        """Return the latest log time written, None before the first message."""
+        return max((f['end'] for f in self.files if f['count']), default=None)
 
     @property
     def message_count(self) -> int:
@@ -253,30 +446,27 @@ class BagWriter:
         if sequence is None:
             sequence = self._sequence[topic]
         self._sequence[topic] = sequence + 1
+        if type(data) is not bytes:   # e.g. a memoryview of doubles: its bytes, not items
+            data = bytes(data)
         self._writer.add_message(
-            channel_id=channel, log_time=log_time_ns, data=bytes(data),
-            publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
-            sequence=sequence & 0xFFFFFFFF)
-        self._file_bytes += len(data) + 31   # the message record's header
+            channel, log_time_ns, data,
+            log_time_ns if publish_time_ns is None else int(publish_time_ns),
+            sequence & 0xFFFFFFFF)
         current = self.files[-1]
+        if current['count']:
+            if log_time_ns < current['start']:
+                current['start'] = log_time_ns
+            elif log_time_ns > current['end']:
+                current['end'] = log_time_ns
+        else:
+            current['start'] = current['end'] = log_time_ns
         current['count'] += 1
-        if current['start'] is None or log_time_ns < current['start']:
-            current['start'] = log_time_ns
-        if current['end'] is None or log_time_ns > current['end']:
-            current['end'] = log_time_ns
         self.topics[topic].message_count += 1
-        if self.start_ns is None or log_time_ns < self.start_ns:
-            self.start_ns = log_time_ns
-        if self.end_ns is None or log_time_ns > self.end_ns:
-            self.end_ns = log_time_ns
 
     def flush(self) -> None:
         """End the chunk in progress and push it to the file, so a crash cannot lose it."""
         self._check_open()
-        flush = getattr(self._writer, 'flush', None)  # mcap >= 1.2
-        if flush is not None:
-            flush()
-        self._stream.flush()
+        self._writer.flush()
 
     def close(self) -> Optional[Dict[str, Any]]:
         """Write the ``rosbag2`` record, the summary and ``metadata.yaml``; return the info."""
