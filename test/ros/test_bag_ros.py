@@ -29,6 +29,7 @@ Clock = pytest.importorskip('rosgraph_msgs.msg').Clock
 JointState = pytest.importorskip('sensor_msgs.msg').JointState
 String = pytest.importorskip('std_msgs.msg').String
 Int32 = pytest.importorskip('std_msgs.msg').Int32
+Duration = pytest.importorskip('rclpy.duration').Duration
 
 pytestmark = pytest.mark.ros   # rclpy messages; all but the first start `tetrabot` over DDS
 TS = get_typestore(Stores.ROS2_JAZZY)
@@ -183,6 +184,9 @@ def test_record_named_topic_only(ros_env, ros_node, start_node, tmp_path):
     for k in range(5):
         wanted.publish(Int32(data=k))
         other.publish(Int32(data=-k))
+    # The recorder keeps what it received before the signal: let the reliable writer
+    # see every message acknowledged (received) first.
+    assert wanted.wait_for_all_acked(Duration(seconds=10))
     rec.signal(signal.SIGINT)
     assert rec.wait(timeout=20) == 0, rec.output()
     reader = open_bag(out)
