@@ -1,7 +1,8 @@
 """
 Stereo speed: stereo_depth's core on 640x240 side-by-side frames, then end to end over DDS.
 
-Run: ``python benchmarks/bench_stereo.py [--frames N] [--seconds S] [--no-dds]``.
+Run: ``python benchmarks/bench_stereo.py [--frames N] [--seconds S] [--no-dds] [--check]``
+(``--check``: 100 frames a round, 5 s over DDS; exit 1 when a goal is missed).
 
 1. Core, one core (cv2.setNumThreads(1)): frames per second of StereoDepth from a
    side-by-side bgr8 frame to packed disparity, depth and preview message data
@@ -53,8 +54,11 @@ def per_frame(fn, frames):
     return (time.perf_counter() - t0) / frames
 
 
+GOAL_FPS, GOAL_RATIO = 240.0, 0.8
+
+
 def bench_core(calibration, frame, frames, rounds=7):
-    """Print the core's frames per second and its ratio to bare StereoBM."""
+    """Print the core's frames per second and its ratio to bare StereoBM; return missed goals."""
     cv2.setNumThreads(1)
     core = StereoDepth(StereoModel(*calibration), MatcherParams())
     bare = make_matcher(MatcherParams())
@@ -77,6 +81,9 @@ def bench_core(calibration, frame, frames, rounds=7):
           f'ratio {core_fps / bm_fps:.2f} (goal >= 0.8)')
     print(f'  median rounds: core {1 / np.median(times["core"]):.0f} fps, '
           f'StereoBM {1 / np.median(times["bm"]):.0f} fps')
+    return [what for what, ok in ((f'core {core_fps:.0f} fps', core_fps >= GOAL_FPS),
+                                  (f'ratio {core_fps / bm_fps:.2f}',
+                                   core_fps / bm_fps >= GOAL_RATIO)) if not ok]
 
 
 def cpu_seconds(procs):
@@ -90,7 +97,7 @@ def cpu_seconds(procs):
 
 
 def bench_dds(calibration, frame, seconds, warmup=3.0):
-    """Print frames dropped and stamp-to-depth latency of the two nodes at 60 fps."""
+    """Print frames dropped and stamp-to-depth latency at 60 fps; return missed goals."""
     import rclpy
     from rclpy.qos import qos_profile_sensor_data
     from rclpy.signals import SignalHandlerOptions
@@ -142,7 +149,7 @@ def bench_dds(calibration, frame, seconds, warmup=3.0):
     window = sorted(s for s in camera_stamps if start <= s < end)
     if not window:
         print('DDS: no camera frames arrived; are the executables installed?')
-        return
+        return ['no camera frames']
     dropped = [s for s in window if s not in depth]
     latency = np.array([depth[s] - s for s in window if s in depth]) / 1e6
     print(f'DDS at 60 fps, {seconds:.0f} s: {len(window)} camera frames '
@@ -152,6 +159,9 @@ def bench_dds(calibration, frame, seconds, warmup=3.0):
     if all(c is not None for c in cpu):
         print(f'  CPU: stereo_camera {100 * cpu[0] / seconds:.0f} %, stereo_depth '
               f'{100 * cpu[1] / seconds:.0f} % of one core')
+    p99 = np.percentile(latency, 99)
+    return [what for what, ok in ((f'{len(dropped)} frames dropped', not dropped),
+                                  (f'latency p99 {p99:.1f} ms', p99 < 10.0)) if not ok]
 
 
 def main():
@@ -160,12 +170,20 @@ def main():
     ap.add_argument('--frames', type=int, default=300, help='frames per timing round')
     ap.add_argument('--seconds', type=float, default=10.0, help='DDS measurement time')
     ap.add_argument('--no-dds', action='store_true', help='only the core benchmark')
+    ap.add_argument('--check', action='store_true',
+                    help='quick (100 frames, 5 s); exit 1 when a goal is missed')
     args = ap.parse_args()
+    if args.check:
+        args.frames, args.seconds = 100, 5.0
     calibration, frame = rig()
-    print(f'OpenCV {cv2.__version__}, numpy {np.__version__}, {os.cpu_count()} CPUs')
-    bench_core(calibration, frame, args.frames)
+    print(f'OpenCV {cv2.__version__}, numpy {np.__version__}, {os.cpu_count()} CPUs; '
+          f'load average {os.getloadavg()[0]:.2f}')
+    missed = bench_core(calibration, frame, args.frames)
     if not args.no_dds:
-        bench_dds(calibration, frame, args.seconds)
+        missed += bench_dds(calibration, frame, args.seconds)
+    if missed:
+        print('missed: ' + ', '.join(missed))
+    return 1 if missed and args.check else 0
 
 
 if __name__ == '__main__':

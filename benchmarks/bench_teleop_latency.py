@@ -12,9 +12,14 @@ and config/teleop.yaml) in a namespace of their own; this process is the third o
 2. Jitter: a steady stick for ``--seconds``; the gait step times (limb_states stamps,
    the generator's clock at each timer callback) against the 100 Hz period, and the
    arrival intervals here. Goal: p99 under 1 ms.
+3. Busy: phase 2 again with every core kept busy by a spinning process of its own
+   (normal priority, as a compile or a test run beside the robot). Goal: p99 under 1 ms.
 
-usage: bench_teleop_latency.py [--seconds 60] [--rate 100] [--rt] [--json out.json]
-(--rt runs both nodes with SCHED_FIFO priority 10 through chrt, as a deployment may.)
+usage: bench_teleop_latency.py [--seconds 60] [--rate 100] [--rt] [--executor events|single]
+       [--check] [--json out.json]
+(--rt runs both nodes with SCHED_FIFO priority 10 through chrt, as a deployment may;
+--executor gives both nodes that ``executor`` parameter; --check is a 5 s run of each
+phase that exits 1 when a goal is missed, as ./run bench --check runs it.)
 """
 
 import argparse
@@ -40,6 +45,8 @@ from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 ENABLE = 4          # config/teleop.yaml: enable_button
+BUSY = 'while True: pass'   # one core's worth of load
+GOALS = {'latency_ms': 5.0, 'timer_jitter_ms': 1.0, 'busy_timer_jitter_ms': 1.0}   # p99
 
 
 class Recorder:
@@ -147,8 +154,10 @@ def measure(args, ns, params, tmp, children):
     procs = {}
     for name in ('gait_generator', 'joystick_mapper'):
         prefix = ['chrt', '--fifo', '10'] if args.rt else []
+        extra = ['-p', f'executor:={args.executor}'] if args.executor else []
         procs[name] = children.start(name, [*prefix, executable(name), '--ros-args', '-r',
-                                            f'__ns:={ns}', *params], log=tmp / f'{name}.log')
+                                            f'__ns:={ns}', *params, *extra],
+                                     log=tmp / f'{name}.log')
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)   # signals: Children's
     node = rclpy.create_node('bench_teleop')
     pub = node.create_publisher(Joy, f'{ns}/joy', 10)
@@ -165,12 +174,17 @@ def measure(args, ns, params, tmp, children):
             raise SystemExit(f'the nodes did not come up; logs in {tmp}')
         run_joy(node, pub, 2.0, args.rate, True)       # warm-up, not measured
         spin_for(node, 1.0)
-        for phase, moving in (('latency', True), ('jitter', False)):
+        for phase, moving in (('latency', True), ('jitter', False), ('busy', False)):
+            busy = [f'busy{k}' for k in range(os.cpu_count() or 1)] if phase == 'busy' else []
+            for name in busy:
+                children.start(name, [sys.executable, '-c', BUSY])
             mark_s = len(rec.step_stamps)
             before, t0 = cpu_seconds(ps), time.monotonic()
             stamps = run_joy(node, pub, args.seconds, args.rate if moving else 20.0, moving)
             wall = time.monotonic() - t0
             after = cpu_seconds(ps)
+            if busy:
+                children.stop(*busy)
             spin_for(node, 0.5)
             cpu = cpu_percent(before, after, wall)
             if moving:
@@ -180,13 +194,14 @@ def measure(args, ns, params, tmp, children):
                 figures['latency_ms']['superseded'] = superseded
                 figures['cpu_percent_latency_phase'] = cpu
             else:
+                key = 'busy_' if busy else ''
                 steps = np.diff(np.array(rec.step_stamps[mark_s + 100:]))   # past the change
                 period = 1.0 / 100.0
-                figures['timer_jitter_ms'] = stats(np.abs(steps - period) * 1e3)
+                figures[f'{key}timer_jitter_ms'] = stats(np.abs(steps - period) * 1e3)
                 arrivals = np.diff(np.array(rec.limb_arrivals[mark_s + 100:])) * 1e-9
-                figures['arrival_jitter_ms'] = stats(np.abs(arrivals - period) * 1e3)
-                figures['steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
-                figures['cpu_percent_jitter_phase'] = cpu
+                figures[f'{key}arrival_jitter_ms'] = stats(np.abs(arrivals - period) * 1e3)
+                figures[f'{key}steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
+                figures[f'cpu_percent_{phase}_phase'] = cpu
     finally:
         children.stop()
         node.destroy_node()
@@ -201,8 +216,14 @@ def main(argv=None):
     parser.add_argument('--rate', type=float, default=100.0, help='Joy rate in phase 1 [Hz]')
     parser.add_argument('--rt', action='store_true',
                         help='run the nodes under chrt --fifo 10 (needs the privilege)')
+    parser.add_argument('--executor', choices=('events', 'single'),
+                        help="both nodes' executor parameter (default: theirs, events)")
+    parser.add_argument('--check', action='store_true',
+                        help='5 s per phase; exit 1 when a goal is missed (./run bench --check)')
     parser.add_argument('--json', type=Path, help='also write the figures here')
     args = parser.parse_args(argv)
+    if args.check:
+        args.seconds = 5.0
     ns = f'/bench{os.getpid()}'
     tmp = Path(tempfile.mkdtemp(prefix='bench-teleop-'))
     params = ['--params-file', str(CONFIG / 'tetrabot.yaml'),
@@ -211,27 +232,33 @@ def main(argv=None):
     with domain_for_run() as domain, Children() as children:
         os.environ.update(loopback_env(domain))
         figures = measure(args, ns, params, tmp, children)
-    lat, jit = figures['latency_ms'], figures['timer_jitter_ms']
+    lat = figures['latency_ms']
     print(f'load average before/after: {load[0]:.2f} / {os.getloadavg()[0]:.2f} on '
-          f'{os.cpu_count()} cores; nodes {"SCHED_FIFO 10" if args.rt else "normal priority"}')
+          f'{os.cpu_count()} cores; nodes {"SCHED_FIFO 10" if args.rt else "normal priority"}, '
+          f'executor {args.executor or "default"}')
     print(f'Joy -> pressure/command at a 3rd process, Joy at {args.rate:g} Hz for '
           f'{args.seconds:g} s: {lat["n"]} of {lat["joy_sent"]} measured '
           f'({lat["superseded"]} answered by a newer Joy); median '
           f'{lat["median"]:.2f} ms, p99 {lat["p99"]:.2f} ms, max {lat["max"]:.2f} ms '
           f'(goal p99 < 5 ms)')
-    print(f'gait timer at 100 Hz over {args.seconds:g} s: |interval - 10 ms| median '
-          f'{jit["median"]:.3f} ms, p99 {jit["p99"]:.3f} ms, max {jit["max"]:.3f} ms '
-          f'(goal p99 < 1 ms); {figures["steps_per_s"]:.2f} steps/s')
-    arr = figures['arrival_jitter_ms']
-    print(f'arrival intervals at the 3rd process: median {arr["median"]:.3f} ms, '
-          f'p99 {arr["p99"]:.3f} ms')
-    for phase in ('latency', 'jitter'):
+    for key, what in (('', 'no added load'), ('busy_', f'{os.cpu_count()} cores busy')):
+        jit, arr = figures[f'{key}timer_jitter_ms'], figures[f'{key}arrival_jitter_ms']
+        print(f'gait timer at 100 Hz over {args.seconds:g} s, {what}: |interval - 10 ms| '
+              f'median {jit["median"]:.3f} ms, p99 {jit["p99"]:.3f} ms, max '
+              f'{jit["max"]:.3f} ms (goal p99 < 1 ms); {figures[f"{key}steps_per_s"]:.2f} '
+              f'steps/s; arrival intervals at the 3rd process: median '
+              f'{arr["median"]:.3f} ms, p99 {arr["p99"]:.3f} ms')
+    for phase in ('latency', 'jitter', 'busy'):
         cpu = figures[f'cpu_percent_{phase}_phase']
         print(f'CPU, {phase} phase (% of one core): ' +
               ', '.join(f'{name} {value:.1f}' for name, value in cpu.items()))
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2))
-    return 0 if lat['p99'] < 5.0 and jit['p99'] < 1.0 else 1
+    missed = [key for key, goal in GOALS.items() if not figures[key]['p99'] < goal]
+    if missed:
+        print('missed: ' + ', '.join(f'{key} p99 {figures[key]["p99"]:.3f} >= {GOALS[key]:g}'
+                                     for key in missed))
+    return 1 if missed else 0
 
 
 if __name__ == '__main__':

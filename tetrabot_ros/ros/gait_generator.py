@@ -29,7 +29,6 @@ Parameters: the model's (config/tetrabot.yaml, read-only) and rate_hz, command_t
 import sys
 
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
@@ -38,7 +37,7 @@ from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from .lifecycle import ConfigError, run_node
-from .messages import COMMAND_QOS, LATCHED_QOS, pressure_msg
+from .messages import COMMAND_QOS, LATCHED_QOS, Preallocated, pressure_buffer
 from .parameters import declare_model_parameters, declare_parameters, GAIT_GENERATOR
 from ..core.commands import MalformedInput
 from ..core.generator import Generator, GeneratorConfig, Offer
@@ -64,6 +63,12 @@ class GaitGeneratorNode(Node):
         self.pub_limbs = self.create_publisher(JointState, Topic.LIMB_STATES, COMMAND_QOS)
         self.pub_state = self.create_publisher(JointState, Topic.GAIT_STATE, COMMAND_QOS)
         self.pub_orientation = self.create_publisher(String, Topic.ORIENTATION, LATCHED_QOS)
+        # the tick's messages, built once and refilled in place
+        self._pressure = pressure_buffer()
+        self._limbs = Preallocated(JointState(name=list(LIMB_STATE_NAMES)), 'position',
+                                   len(LIMB_STATE_NAMES))
+        self._state = Preallocated(JointState(name=list(STATE_NAMES)), 'position',
+                                   len(STATE_NAMES))
         self.create_subscription(JointState, Topic.GAIT_COMMAND, self._on_command, COMMAND_QOS)
         if self.cfg['cmd_vel_stamped']:
             from geometry_msgs.msg import TwistStamped
@@ -192,14 +197,13 @@ class GaitGeneratorNode(Node):
 
     def _step(self, t):
         out = self.core.step(t)
-        stamp = rclpy.time.Time(nanoseconds=int(round(t * 1e9))).to_msg()
-        self.pub_pressure.publish(pressure_msg(out.pressures_pa))
-        limbs = JointState(name=list(LIMB_STATE_NAMES), position=out.limb_positions)
-        limbs.header.stamp = stamp
-        self.pub_limbs.publish(limbs)
-        state = JointState(name=list(STATE_NAMES), position=out.state)
-        state.header.stamp = stamp
-        self.pub_state.publish(state)
+        self.pub_pressure.publish(self._pressure.fill(out.pressures_pa))
+        sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+        for pub, buffer, values in ((self.pub_limbs, self._limbs, out.limb_positions),
+                                    (self.pub_state, self._state, out.state)):
+            msg = buffer.fill(values)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
+            pub.publish(msg)
         if out.orientation is not None:
             self.pub_orientation.publish(String(data=out.orientation))
 

@@ -28,14 +28,14 @@ import sys
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import Bool
 from std_srvs.srv import Trigger
 
 from .lifecycle import ConfigError, run_node
-from .messages import COMMAND_QOS
+from .messages import COMMAND_QOS, Preallocated
 from .parameters import declare_model_parameters, declare_parameters, JOYSTICK_MAPPER
+from .services import call_outcome, top_limb_request
 from ..core.commands import MalformedInput
 from ..core.mapper import JoyMap, JoyMapper, STALE_CHECK_PERIOD
 from ..interfaces import COMMAND_NAMES, Service, Topic
@@ -54,6 +54,8 @@ class JoystickMapperNode(Node):
         except ValueError as err:
             raise ConfigError(str(err)) from err
         self.pub = self.create_publisher(JointState, Topic.GAIT_COMMAND, COMMAND_QOS)
+        self._command = Preallocated(JointState(name=list(COMMAND_NAMES)), 'position',
+                                     len(COMMAND_NAMES))   # refilled for each command
         self.estop_pub = self.create_publisher(Bool, Topic.ESTOP, COMMAND_QOS)
         self.create_subscription(Joy, Topic.JOY, self._on_joy, COMMAND_QOS)
         self._remote = {
@@ -106,7 +108,7 @@ class JoystickMapperNode(Node):
             self._publish(command, self.get_clock().now().to_msg())
 
     def _publish(self, command, stamp):
-        msg = JointState(name=list(COMMAND_NAMES), position=command.values())
+        msg = self._command.fill(command.values())
         msg.header.stamp = stamp
         self.pub.publish(msg)
 
@@ -119,8 +121,7 @@ class JoystickMapperNode(Node):
             return
         if isinstance(action, tuple):
             name, limb = action
-            request = SetParameters.Request(parameters=[
-                Parameter('top_limb', Parameter.Type.INTEGER, limb).to_parameter_msg()])
+            request = top_limb_request(limb)
             what = f'top limb {limb}'
         else:
             name, request, what = action, Trigger.Request(), action.replace('_', ' ')
@@ -133,18 +134,8 @@ class JoystickMapperNode(Node):
             lambda future: self._done(what, future))
 
     def _done(self, what, future):
-        try:
-            response = future.result()
-        except Exception as err:  # the call itself failed (generator gone)
-            self.get_logger().warning(f'{what}: {err}')
-            return
-        if isinstance(response, SetParameters.Response):
-            ok = all(r.successful for r in response.results)
-            message = '; '.join(r.reason for r in response.results if r.reason)
-        else:
-            ok, message = response.success, response.message
-        log = self.get_logger().info if ok else self.get_logger().warning
-        log(f'{what}: {message or ("done" if ok else "refused")}')
+        ok, text = call_outcome(future)
+        (self.get_logger().info if ok else self.get_logger().warning)(f'{what}: {text}')
 
 
 def main(args=None):

@@ -7,10 +7,14 @@ std_msgs/Float64MultiArray, values in pascals, physical channel order
 profiles that the command and latched topics of the graph share.
 """
 
+import array
+
+import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
 from ..interfaces import PRESSURE_LAYOUT
+from ..model.topology import CHANNELS
 
 #: Reliable, keep last 10: command and output topics (pressure/command, gait/command, ...).
 COMMAND_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -36,6 +40,34 @@ def pressure_msg(values_pa, stamp=None):
     receivers judge a command's age by its receive time.
     """
     return Float64MultiArray(layout=pressure_layout(), data=[float(v) for v in values_pa])
+
+
+class Preallocated:
+    """
+    One message of a fixed float64 array field, refilled in place for each publication.
+
+    ``msg`` is the message (built once, e.g. with its names or layout); ``field`` its
+    float64 sequence field, given ``size`` zeros once. :meth:`fill` copies the values
+    into that storage through a numpy view, so a publication allocates nothing and
+    skips rosidl's per-element check of a list; the values are the same doubles.
+    """
+
+    def __init__(self, msg, field, size):
+        """Give ``msg.field`` ``size`` zeros and keep a writable view of them."""
+        setattr(msg, field, array.array('d', bytes(8 * size)))
+        self.msg = msg   # the setter may have copied: view what the message holds
+        self._view = np.frombuffer(getattr(msg, field), dtype=np.float64)
+
+    def fill(self, values):
+        """Copy ``values`` (exactly ``size`` numbers) in; return the message."""
+        self._view[:] = values
+        return self.msg
+
+
+def pressure_buffer():
+    """Return a :class:`Preallocated` pressure message (the layout set once)."""
+    return Preallocated(Float64MultiArray(layout=pressure_layout()), 'data',
+                        CHANNELS)
 
 
 def pressures_from_msg(msg):

@@ -16,6 +16,9 @@ import contextlib
 import threading
 import time
 
+#: The choices of every node's ``executor`` parameter.
+EXECUTORS = ('events', 'single')
+
 
 class StopSignal:
     """Set by the first stop signal, with the wall time (ns) at which it came."""
@@ -56,23 +59,46 @@ def initialised(args=None, context=None):
         rclpy.try_shutdown(context=context)
 
 
+def executor_for(kind, context=None):
+    """
+    Return a new rclpy executor of ``kind`` (one of :data:`EXECUTORS`) on ``context``.
+
+    ``events``: rclpy's EventsExecutor (its C++ event queue; no wait set rebuilt per
+    callback); ``single``: SingleThreadedExecutor. Another kind raises ConfigError.
+    """
+    from rclpy.executors import SingleThreadedExecutor
+
+    if kind not in EXECUTORS:
+        from .parameters import ConfigError
+        raise ConfigError(f'executor must be {" or ".join(EXECUTORS)}, not {kind!r}')
+    if kind == 'events':
+        from rclpy.experimental.events_executor import EventsExecutor
+        return EventsExecutor(context=context)
+    return SingleThreadedExecutor(context=context)
+
+
+def _node_executor(node, context):
+    """Return the executor the node's ``executor`` parameter names (``single`` without one)."""
+    kind = node.get_parameter('executor').value if node.has_parameter('executor') else 'single'
+    return executor_for(kind, context)
+
+
 @contextlib.contextmanager
 def spinning(make_node, context=None, make_executor=None):
     """
     Yield (node, executor): ``make_node()`` added to an executor on ``context``.
 
-    ``make_executor()`` (default: the node's own ``make_executor`` method, else a
-    SingleThreadedExecutor) gives the executor. When the block ends the node's
-    ``on_shutdown()`` runs first, while the context is up, then executor and node go.
+    ``make_executor()`` gives the executor; default: the node's own ``make_executor``
+    method, else :func:`executor_for` its ``executor`` parameter (SingleThreadedExecutor
+    for a node without one). When the block ends the node's ``on_shutdown()`` runs
+    first, while the context is up, then executor and node go.
     """
-    from rclpy.executors import SingleThreadedExecutor
-
     node = make_node()
     executor = None
     try:
         if make_executor is None:
             make_executor = getattr(node, 'make_executor',
-                                    lambda: SingleThreadedExecutor(context=context))
+                                    lambda: _node_executor(node, context))
         executor = make_executor()
         executor.add_node(node)
         yield node, executor
