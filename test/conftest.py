@@ -34,6 +34,13 @@ def pytest_collection_modifyitems(config, items):
     if unmarked:
         raise pytest.UsageError('tests on DDS without @pytest.mark.ros (see pytest.ini):\n  '
                                 + '\n  '.join(unmarked))
+    try:   # without ROS (./run compat) the `ros` tests skip; ./run test requires ROS
+        import rclpy  # noqa: F401
+    except ImportError as err:
+        skip = pytest.mark.skip(reason=f'needs ROS 2 (rclpy): {err}')
+        for item in items:
+            if item.get_closest_marker('ros') is not None:
+                item.add_marker(skip)
 
 
 def executable(name):

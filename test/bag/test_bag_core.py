@@ -853,7 +853,7 @@ def test_split_recording_is_one_bag_of_several_files(tmp_path, limit):
 
     path = tmp_path / 'split'
     with BagWriter(path, **limit) as bag:
-        bag.add_topic('/chatter', STRING)
+        bag.add_topic('/chatter', STRING, definition=definition(STRING))
         for k in range(40):
             bag.write('/chatter', cdr(STRING, data=f'message {k:03d}' + 'x' * 50),
                       T0 + k * 100_000_000)
@@ -903,7 +903,7 @@ def test_bad_qos_override_file_exits_1_naming_the_line(tmp_path, capsys):
 
     bag = tmp_path / 'bag'
     with BagWriter(bag) as writer:
-        writer.add_topic('/chatter', STRING)
+        writer.add_topic('/chatter', STRING, definition=definition(STRING))
         writer.write('/chatter', cdr(STRING, data='x'), T0)
     qos = tmp_path / 'qos.yaml'
     qos.write_text('/chatter:\n  depth: 1\n  reliability: sometimes\n')

@@ -12,7 +12,7 @@ from tetrabot_ros.model.gait import GaitCommand, Mode
 from tetrabot_ros.model.kinematics import limb_axes, orientation_for
 from tetrabot_ros.model.params import load_params
 from tetrabot_ros.model.pressure import PA_PER_BAR
-from tetrabot_ros.ros.parameters import GAIT_GENERATOR
+from tetrabot_ros.ros.parameters import EXECUTOR, GAIT_GENERATOR
 
 P = load_params()
 DEFAULTS = {row.name: row.default for row in GAIT_GENERATOR}
@@ -31,7 +31,8 @@ def state(out):
 
 
 def test_the_config_has_every_parameter_of_the_node_and_nothing_else():
-    assert set(GeneratorConfig.__dataclass_fields__) == set(DEFAULTS)
+    """Every node parameter but the executor's (how the node spins, not what it does)."""
+    assert set(GeneratorConfig.__dataclass_fields__) == set(DEFAULTS) - {EXECUTOR.name}
 
 
 @pytest.mark.parametrize('changes, why', [

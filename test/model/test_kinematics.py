@@ -50,7 +50,8 @@ def test_eq_8a_is_one_function_that_limb_ik_uses():
     y = np.array([0.0, 1.0, 0.0, -1.0, -0.04])
     theta = k.bending_direction(x, y)
     assert np.array_equal(theta, np.arctan2(y, x))
-    assert np.array_equal(k.limb_ik(0.01 * x, 0.01 * y, L)[0], k.bending_direction(x, y))
+    x, y = 0.01 * x, 0.01 * y
+    assert np.array_equal(k.limb_ik(x, y, L)[0], k.bending_direction(x, y))
     assert k.bending_direction(0.0, 1.0) == math.pi / 2 and np.ndim(k.bending_direction(1, 1)) == 0
 
 

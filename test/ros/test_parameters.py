@@ -16,6 +16,7 @@ from tetrabot_ros.model.params import load_params, ModelParams
 from tetrabot_ros.ros import parameters
 from tetrabot_ros.ros.parameters import markdown, MODEL_NODES, NODES, Param, table
 from tetrabot_ros.tools import graph
+import yaml
 
 README = ROOT / 'README.md'
 MARKER = re.compile(r'<!-- parameters: (\w+) .*-->\n')
@@ -107,8 +108,10 @@ def test_the_markdown_command_prints_a_table():
 
 # --- the running nodes declare their tables --------------------------------------------
 #: Extra arguments a node needs to stay up without hardware or files.
-EXTRA = {'stereo_camera': ('-p', 'device:=/nonexistent/video99'),
-         'operator_console': ('-p', 'port:=0')}
+#: Values each node needs here, as a params file loaded last (a -p would lose to a
+#: node section of the config and stop the node).
+EXTRA = {'stereo_camera': {'device': '/nonexistent/video99'},
+         'operator_console': {'port': 0}}
 #: Parameters every rclpy node has.
 ROS_OWN = {'use_sim_time', 'start_type_description_service'}
 
@@ -146,11 +149,15 @@ def describe(ros_node, node, timeout=20.0):
 @pytest.mark.slow
 @pytest.mark.parametrize('node', [exe for exe, _, _ in graph.NODES if exe in NODES])
 def test_each_node_declares_its_table_with_ranges_units_and_read_only(
-        node, start_node, ros_node):
+        node, start_node, ros_node, tmp_path):
     from rcl_interfaces.msg import ParameterType
 
     files = [a for path in graph.params_files(node, CONFIG) for a in ('--params-file', path)]
-    proc = start_node(node, *files, *EXTRA.get(node, ()))
+    if node in EXTRA:
+        extra = tmp_path / 'extra.yaml'
+        extra.write_text(yaml.safe_dump({f'/**/{node}': {'ros__parameters': EXTRA[node]}}))
+        files += ['--params-file', str(extra)]
+    proc = start_node(node, *files)
     try:
         found = describe(ros_node, node)
     finally:
