@@ -21,6 +21,7 @@ from ..model.joystick import command_from_sigma
 
 if TYPE_CHECKING:
     import numpy as np
+    import numpy.typing as npt
 
     from ..model.params import ModelParams
 
@@ -140,7 +141,7 @@ class CommandSelector:
         return command, source
 
     def select(self, t: float,
-               up: Optional[np.ndarray] = None) -> tuple[TeleopCommand, str]:
+               up: Optional[npt.NDArray[np.float64]] = None) -> tuple[TeleopCommand, str]:
         """Return (command, source) for the gait at ``t``; ``up`` as for SelfCorrection."""
         if self.correction is not None and self.correction.active:
             gait = self.correction.update(t, up)

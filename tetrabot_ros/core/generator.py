@@ -17,6 +17,7 @@ import enum
 from typing import Any, Callable, Mapping, NamedTuple, Optional, Sequence, TYPE_CHECKING
 
 import numpy as np
+import numpy.typing as npt
 
 from .commands import command_from_sigmas, CommandSelector, TeleopCommand
 from .imu import UpTracker
@@ -92,7 +93,7 @@ class GeneratorOutput(NamedTuple):
     """What one step publishes."""
 
     t: float                    # the step time [s] (the header stamps)
-    pressures_pa: np.ndarray    # (12,) pressure/command [Pa], physical order
+    pressures_pa: npt.NDArray[np.float64]    # (12,) pressure/command [Pa], physical order
     limb_positions: list[float]  # limb_states positions, LIMB_STATE_NAMES order
     state: list[float]          # gait/state values, STATE_NAMES order
     orientation: Optional[str]  # orientation JSON when the active one changed, else None
@@ -269,7 +270,7 @@ class Generator:
         self.info(f'IMU: limb {top} is up')
         return self.keeping_front(top)
 
-    def up(self, t: float) -> Optional[np.ndarray]:
+    def up(self, t: float) -> Optional[npt.NDArray[np.float64]]:
         """Return the IMU's up in the active gait frame, or None without a fresh sample."""
         up = self.tracker.fresh_up(t, self.config.imu_timeout)
         return up_in_gait_frame(self.gait.orientation, up)

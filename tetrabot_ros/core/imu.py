@@ -10,6 +10,7 @@ import math
 from typing import Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from .commands import MalformedInput
 from ..model.kinematics import top_limb_from_up
@@ -31,7 +32,7 @@ class UpTracker:
         self.hysteresis = hysteresis
         self.hold = hold
         self.filter_time = filter_time
-        self.up: Optional[np.ndarray] = None
+        self.up: Optional[npt.NDArray[np.float64]] = None
         self.t_last: Optional[float] = None
         self._candidate: Optional[int] = None
         self._since: Optional[float] = None
@@ -52,7 +53,7 @@ class UpTracker:
             self.up = self.up + k * (a - self.up)
         self.t_last = t
 
-    def fresh_up(self, t: float, timeout: float) -> Optional[np.ndarray]:
+    def fresh_up(self, t: float, timeout: float) -> Optional[npt.NDArray[np.float64]]:
         """Return the unit up vector if a sample arrived within ``timeout`` s, else None."""
         if self.up is None or self.t_last is None or t - self.t_last > timeout:
             return None

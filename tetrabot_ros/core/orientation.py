@@ -9,8 +9,12 @@ from __future__ import annotations
 from typing import Optional, Sequence
 
 import numpy as np
+import numpy.typing as npt
 
 from ..model.kinematics import Orientation, orientation_for, orientations
+
+#: A 3-vector (the up direction).
+Vector = npt.NDArray[np.float64]
 
 
 def orientation_keeping_front(top_limb: int, front_limb: Optional[int] = None) -> Orientation:
@@ -34,9 +38,9 @@ def next_orientation(orientation: Orientation) -> Orientation:
 
 
 def up_in_gait_frame(orientation: Orientation,
-                     up: Optional[Sequence[float] | np.ndarray]) -> Optional[np.ndarray]:
+                     up: Optional[Sequence[float] | Vector]) -> Optional[Vector]:
     """Return the physical-frame ``up`` in ``orientation``'s gait frame (None stays None)."""
     if up is None:
         return None
-    rotated: np.ndarray = np.asarray(orientation.rotation) @ np.asarray(up, dtype=float)
+    rotated: Vector = np.asarray(orientation.rotation) @ np.asarray(up, dtype=float)
     return rotated

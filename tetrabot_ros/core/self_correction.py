@@ -10,6 +10,7 @@ import math
 from typing import Optional
 
 import numpy as np
+import numpy.typing as npt
 
 from ..model.gait import GaitCommand, Mode
 
@@ -39,11 +40,11 @@ class SelfCorrection:
         self._t_end = 0.0
         self._imu = False
 
-    def upright(self, up: Optional[np.ndarray]) -> bool:
+    def upright(self, up: Optional[npt.NDArray[np.float64]]) -> bool:
         """Return whether ``up`` (gait frame) is within the tolerance of +Z."""
         return up is not None and bool(up[2] >= math.cos(self.tolerance))
 
-    def start(self, t: float, up: Optional[np.ndarray] = None) -> tuple[bool, str]:
+    def start(self, t: float, up: Optional[npt.NDArray[np.float64]] = None) -> tuple[bool, str]:
         """Start (or restart) the turn at ``t``; return (started, message)."""
         if self.upright(up):
             self.active = False
@@ -70,7 +71,8 @@ class SelfCorrection:
             self.active = False
             self.result = why
 
-    def update(self, t: float, up: Optional[np.ndarray] = None) -> Optional[GaitCommand]:
+    def update(self, t: float,
+               up: Optional[npt.NDArray[np.float64]] = None) -> Optional[GaitCommand]:
         """Return the GaitCommand of the turn at ``t``, or None once it has ended."""
         if not self.active:
             return None
@@ -84,6 +86,6 @@ class SelfCorrection:
         return GaitCommand(self.turn, self.rho, self.rho)
 
 
-def _tilt(up: np.ndarray) -> float:
+def _tilt(up: npt.NDArray[np.float64]) -> float:
     """Return the angle [rad] between ``up`` and +Z."""
     return math.acos(max(-1.0, min(1.0, float(up[2]) / float(np.linalg.norm(up)))))

@@ -134,7 +134,8 @@ def default_config_path() -> Path:
     if os.environ.get('TETRABOT_CONFIG'):
         candidates.append(Path(os.environ['TETRABOT_CONFIG']))
     try:
-        from ament_index_python.packages import get_package_share_directory
+        from ament_index_python.packages import (  # type: ignore[import-not-found, unused-ignore]
+            get_package_share_directory)
         candidates.append(Path(get_package_share_directory('tetrabot_ros')) / 'config' /
                           CONFIG_NAME)
     except Exception:  # not installed through colcon, or ament_index missing
