@@ -1,4 +1,4 @@
-"""Joystick map, eqs (13)-(15) as corrected in design.md 2.2-2.3."""
+"""Joystick map, eqs (13)-(15) as corrected (README, "Where we differ from the paper")."""
 
 import math
 
