@@ -92,8 +92,25 @@ def leftovers(env, daemon=True):
 
 def ros2(env, *args, timeout=60.0, cwd=None):
     """Run ``ros2 ARGS`` in ``env``; return the completed process (text)."""
-    return subprocess.run([ros2_path(), *args], env=env, capture_output=True, text=True,
-                          timeout=timeout, stdin=subprocess.DEVNULL, cwd=cwd)
+    return until_discovered(lambda: subprocess.run(
+        [ros2_path(), *args], env=env, capture_output=True, text=True, timeout=timeout,
+        stdin=subprocess.DEVNULL, cwd=cwd))
+
+
+def until_discovered(run, timeout=20.0):
+    """
+    Return ``run()`` (a ros2 CLI call), run again while it says "Node not found".
+
+    A fresh ros2 process (or the daemon) discovers the graph asynchronously, so a node
+    that ``ros2 node list`` showed may not be known yet to the next call: wait until it
+    is, up to ``timeout``.
+    """
+    deadline = time.monotonic() + timeout
+    while True:
+        proc = run()
+        if (proc.returncode == 0 or 'Node not found' not in proc.stdout + proc.stderr
+                or time.monotonic() >= deadline):
+            return proc
 
 
 def stop_daemon(env):

@@ -189,9 +189,9 @@ def test_every_readme_command_runs(lab, tmp_path):
                 _stop(command, proc, log, failures, may_end=True)
             elif how == 'short':
                 try:
-                    proc = subprocess.run(['bash', '-c', command], env=env, cwd=cwd,
-                                          capture_output=True, text=True, timeout=SHORT_S,
-                                          stdin=subprocess.DEVNULL)
+                    proc = labpc.until_discovered(lambda: subprocess.run(
+                        ['bash', '-c', command], env=env, cwd=cwd, capture_output=True,
+                        text=True, timeout=SHORT_S, stdin=subprocess.DEVNULL))
                 except subprocess.TimeoutExpired:
                     failures.append(f'{command}: still running after {SHORT_S:.0f} s')
                     continue
