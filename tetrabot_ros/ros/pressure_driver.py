@@ -22,7 +22,6 @@ import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.duration import Duration
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Bool, Float64MultiArray
@@ -31,6 +30,7 @@ from std_srvs.srv import Trigger
 from .lifecycle import ConfigError, run_node
 from .messages import COMMAND_QOS, pressure_msg, pressures_from_msg
 from .parameters import backend_parameters, declare_parameters, PRESSURE_DRIVER
+from .session import executor_for
 from ..core.safety import DropCounter, Limits, Refused, State, Supervisor, TrackingMonitor
 from ..hardware import (BackendError, BackendUnavailable, ChannelMap,
                         create_backend, LinkLost, load_channel_map)
@@ -122,13 +122,7 @@ class PressureDriverNode(Node):
 
     def make_executor(self):
         """Return the executor run_node spins this node with (parameter ``executor``)."""
-        if self.executor_kind == 'events':
-            try:
-                from rclpy.experimental.events_executor import EventsExecutor
-                return EventsExecutor()
-            except ImportError:
-                self.get_logger().warning('no EventsExecutor in this rclpy: single-threaded')
-        return SingleThreadedExecutor()
+        return executor_for(self.executor_kind)
 
     # --- commands and e-stop ------------------------------------------------------------
 
