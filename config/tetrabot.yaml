@@ -13,6 +13,7 @@
     pressure_offset_bar: 0.5
     pressure_min_bar: 0.0
     pressure_max_bar: 3.0
+    pressure_map: common_mode
     max_step_bar: 0.1
     cog_shift_threshold: 0.1
     cog_shift_rho: 0.04

@@ -21,12 +21,13 @@ def test_pressure_map_is_one_equation_and_one_limit():
     l = np.array([-0.01, 0.0, 0.01, 0.05])  # noqa: E741
     assert np.allclose(unlimited_pressure(l), [-0.3, 0.5, 1.3, 4.5])
     assert np.array_equal(limit_pressure(unlimited_pressure(l)), pressure_from_lengths(l))
-    assert np.array_equal(PressureMap(load_params())(l), pressure_from_lengths(l))
+    assert np.array_equal(PressureMap(load_params(pressure_map='linear'))(l),
+                          pressure_from_lengths(l))
     assert np.array_equal(limit_pressure(np.array([-1.0, 2.0, 5.0]), 0.5, 2.5), [0.5, 2.0, 2.5])
 
 
 def test_pressure_map_counts_saturations():
-    pm = PressureMap(load_params())
+    pm = PressureMap(load_params(pressure_map='linear'))
     p = pm(np.array([-0.01, 0.0, 0.01, 0.04]))
     assert np.allclose(p, [0.0, 0.5, 1.3, 3.0])
     assert pm.last_saturated == 2 and pm.saturations == 2

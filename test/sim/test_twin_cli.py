@@ -16,7 +16,7 @@ def test_twin_prints_the_motion_as_json(capsys, tmp_path):
     out = json.loads(capsys.readouterr().out)
     assert {'dx_m', 'dy_m', 'yaw_rad', 'speed_m_s', 'upright', 'saturated_ticks',
             'rtf'} <= set(out)
-    assert out['yaw_rad'] > 0.1 and out['saturated_ticks'] > 0
+    assert out['yaw_rad'] > 0.1 and out['saturated_ticks'] == 0   # the common-mode map
     assert png.stat().st_size > 1000
 
 

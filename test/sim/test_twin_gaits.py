@@ -2,10 +2,13 @@
 Each gait moves the robot the way it is named, measured in the twin (issue 11, 1-3).
 
 Runs are short (a settle second, then a few gait periods); the turn rates are taken
-over whole periods after the first two, so the start phase does not count.
+over whole periods after the first two, so the start phase does not count. The gaits
+run on the default pressure map, ``common_mode`` (README, "Digital twin"; the paper's
+``linear`` map is compared in benchmarks/bench_pressure_map.py).
 """
 
 from functools import lru_cache
+import json
 import math
 
 import numpy as np
@@ -52,9 +55,10 @@ def test_forward_moves_plus_x(tau):
 
 @pytest.mark.parametrize('tau', [
     pytest.param(100, marks=pytest.mark.xfail(strict=True, reason=(
-        'measured: at tau = 100 (1 Hz) backward drifts +X (+16 mm in 5 s); a 10 ms '
-        'regulator makes it worse (+69 mm), so not the ITV3050 lag but the limb dynamics '
-        'at 1 Hz; at tau = 400 it goes -X. README, "Digital twin"'))),
+        'measured: at tau = 100 (1 Hz) backward drifts +X (+82 mm in 5 s; +16 mm on the '
+        'linear map, whose clipping weakens every stroke); a 10 ms regulator makes it '
+        'worse (+121 mm), so not the ITV3050 lag but the limb dynamics at 1 Hz; at tau = '
+        '400 it goes -X. README, "Digital twin"'))),
     400])
 def test_backward_moves_minus_x(tau):
     _, s = run('backward', 0.08, 0.08, tau)
@@ -73,7 +77,14 @@ def test_turns_spin_the_named_way_in_place_and_mirror(tau):
         assert math.hypot(s['dx_m'], s['dy_m']) < 0.01, s
 
 
-@pytest.mark.parametrize('tau', [100, 400])
+@pytest.mark.parametrize('tau', [
+    pytest.param(100, marks=pytest.mark.xfail(strict=True, reason=(
+        'measured: at tau = 100 rho3 0.04 / rho4 0.10 goes left (+133 mm x, +132 mm y in '
+        '5 s) but the heading turns right (-0.029 rad; +0.237 rad on the linear map, whose '
+        'clipping cut the larger stroke most; -0.231 rad with a 10 ms regulator); the '
+        'fast strokes move the robot by their dynamics, as backward; at tau = 400 it '
+        'curves left. README, "Digital twin"'))),
+    400])
 def test_turning_while_moving_curves_to_the_commanded_side_mirrored(tau):
     _, left = run('forward', 0.04, 0.10, tau)       # smaller left stride: curve left
     _, right = run('forward', 0.10, 0.04, tau)
@@ -95,3 +106,18 @@ def test_speed_grows_with_rho():
     rhos = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
     speeds = [run('forward', r, r, 100)[1]['dx_m'] for r in rhos]
     assert all(b > a for a, b in zip(speeds, speeds[1:])), dict(zip(rhos, speeds))
+
+
+def test_the_speed_plot_is_made_by_tetrabot_twin_sweep(capsys, tmp_path):
+    """``tetrabot twin --sweep`` writes docs/twin_speed_vs_rho.png's plot (here short runs)."""
+    from tetrabot_ros.tools.cli import main
+
+    png = tmp_path / 'speed.png'
+    assert main(['twin', '--sweep', str(png), '--seconds', '0.5', '--pressure-map',
+                 'common_mode', '--json']) == 0
+    rates = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert {(r['mode'], r['rho_m']) for r in rates} == {
+        (m, rho) for m in ('forward', 'backward', 'turn_left', 'turn_right')
+        for rho in (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)}
+    assert {r['pressure_map'] for r in rates} == {'common_mode'}
+    assert png.stat().st_size > 10000

@@ -51,6 +51,13 @@ def _param(unit: str, description: str) -> Any:
     return dataclasses.field(metadata={'unit': unit, 'description': description})
 
 
+#: The model parameters that are strings (the rest are numbers).
+_TEXT = ('pressure_map',)
+
+#: The values of ``pressure_map`` (model/pressure.py), the default first.
+PRESSURE_MAPS = ('common_mode', 'linear')
+
+
 @dataclasses.dataclass(frozen=True)
 class ModelParams:
     """
@@ -74,6 +81,9 @@ class ModelParams:
     pressure_offset_bar: float = _param('bar', 'pre-pressure of a straight limb')
     pressure_min_bar: float = _param('bar', 'lowest pressure the gait commands')
     pressure_max_bar: float = _param('bar', 'highest pressure the gait commands')
+    pressure_map: str = _param('', "`common_mode`: shift each limb's three pressures by the "
+                                   'least common amount that keeps them in range, the shape '
+                                   "exact; `linear`: the paper's map, clipped")
     max_step_bar: float = _param('bar', 'largest pressure change of any muscle per tick')
     cog_shift_threshold: float = _param('m', 'crawl radius above which the body limb leans '
                                              'toward travel')
@@ -82,8 +92,13 @@ class ModelParams:
 
     def __post_init__(self) -> None:
         """Check every value; raise ParamError naming the parameter and the fix."""
+        if self.pressure_map not in PRESSURE_MAPS:
+            raise ParamError("parameter 'pressure_map' must be one of "
+                             f'{", ".join(PRESSURE_MAPS)}, got {self.pressure_map!r}')
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
+            if f.name in _TEXT:
+                continue
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
                 raise ParamError(f'parameter {f.name!r} must be a finite number, got {v!r}')
             object.__setattr__(self, f.name, float(v))
