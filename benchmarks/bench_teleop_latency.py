@@ -8,12 +8,13 @@ and config/teleop.yaml) in a namespace of their own; this process is the third o
    message is a new command; for each Joy, the time from its publication to the arrival
    here of the pressure/command of the first gait step that used it (paired through
    gait/state's command_stamp and the DDS source timestamps), after a 2 s warm-up.
-   Goal: p99 under 5 ms.
+   Goal (issue 14): p99 under 2 ms, max under 5 ms.
 2. Jitter: a steady stick for ``--seconds``; the gait step times (limb_states stamps,
    the generator's clock at each timer callback) against the 100 Hz period, and the
-   arrival intervals here. Goal: p99 under 1 ms.
+   arrival intervals here. Goal: p99 under 0.5 ms.
 3. Busy: phase 2 again with every core kept busy by a spinning process of its own
    (normal priority, as a compile or a test run beside the robot). Goal: p99 under 1 ms.
+CPU: each node under 5 % of one core in the latency phase (Joy at 100 Hz).
 
 usage: bench_teleop_latency.py [--seconds 60] [--rate 100] [--rt] [--executor events|single]
        [--check] [--json out.json]
@@ -43,10 +44,15 @@ from tetrabot_ros.tools.domains import domain_for_run, loopback_env
 from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
+NODES = ('gait_generator', 'joystick_mapper')   # the two measured
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 ENABLE = 4          # config/teleop.yaml: enable_button
 BUSY = 'while True: pass'   # one core's worth of load
-GOALS = {'latency_ms': 5.0, 'timer_jitter_ms': 1.0, 'busy_timer_jitter_ms': 1.0}   # p99
+#: (figure, statistic): the goal it must stay under (issue 14).
+GOALS = {('latency_ms', 'p99'): 2.0, ('latency_ms', 'max'): 5.0,
+         ('timer_jitter_ms', 'p99'): 0.5, ('busy_timer_jitter_ms', 'p99'): 1.0}
+CPU_GOAL = 5.0      # % of one core, each node, latency phase
+JITTER_GOAL_TEXT = {'': 'p99 < 0.5 ms', 'busy_': 'p99 < 1 ms'}
 
 
 class Recorder:
@@ -152,7 +158,7 @@ def stats(values):
 def measure(args, ns, params, tmp, children):
     """Start the two nodes as ``children``, run both phases and return the figures."""
     procs = {}
-    for name in ('gait_generator', 'joystick_mapper'):
+    for name in NODES:
         prefix = ['chrt', '--fifo', '10'] if args.rt else []
         extra = ['-p', f'executor:={args.executor}'] if args.executor else []
         procs[name] = children.start(name, [*prefix, executable(name), '--ros-args', '-r',
@@ -240,12 +246,13 @@ def main(argv=None):
           f'{args.seconds:g} s: {lat["n"]} of {lat["joy_sent"]} measured '
           f'({lat["superseded"]} answered by a newer Joy); median '
           f'{lat["median"]:.2f} ms, p99 {lat["p99"]:.2f} ms, max {lat["max"]:.2f} ms '
-          f'(goal p99 < 5 ms)')
+          f'(goal p99 < 2 ms, max < 5 ms)')
     for key, what in (('', 'no added load'), ('busy_', f'{os.cpu_count()} cores busy')):
         jit, arr = figures[f'{key}timer_jitter_ms'], figures[f'{key}arrival_jitter_ms']
         print(f'gait timer at 100 Hz over {args.seconds:g} s, {what}: |interval - 10 ms| '
               f'median {jit["median"]:.3f} ms, p99 {jit["p99"]:.3f} ms, max '
-              f'{jit["max"]:.3f} ms (goal p99 < 1 ms); {figures[f"{key}steps_per_s"]:.2f} '
+              f'{jit["max"]:.3f} ms (goal {JITTER_GOAL_TEXT[key]}); '
+              f'{figures[f"{key}steps_per_s"]:.2f} '
               f'steps/s; arrival intervals at the 3rd process: median '
               f'{arr["median"]:.3f} ms, p99 {arr["p99"]:.3f} ms')
     for phase in ('latency', 'jitter', 'busy'):
@@ -254,10 +261,13 @@ def main(argv=None):
               ', '.join(f'{name} {value:.1f}' for name, value in cpu.items()))
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2))
-    missed = [key for key, goal in GOALS.items() if not figures[key]['p99'] < goal]
+    missed = [f'{key} {stat} {figures[key][stat]:.3f} >= {goal:g}'
+              for (key, stat), goal in GOALS.items() if not figures[key][stat] < goal]
+    missed += [f'CPU of {name} {value:.1f} % >= {CPU_GOAL:g} %'
+               for name, value in figures['cpu_percent_latency_phase'].items()
+               if name in NODES and not value < CPU_GOAL]
     if missed:
-        print('missed: ' + ', '.join(f'{key} p99 {figures[key]["p99"]:.3f} >= {GOALS[key]:g}'
-                                     for key in missed))
+        print('missed: ' + ', '.join(missed))
     return 1 if missed else 0
 
 

@@ -131,3 +131,22 @@ def test_self_correction_turns_without_imu_and_a_moving_command_cancels_it():
     assert state(g.step(0.5))['self_correcting'] == 1.0
     g.offer(FWD, 'joy', 0.6)
     assert not g.correction.active and 'self-correction ended: cancelled by joy' in notices
+
+
+def test_a_step_into_the_message_storage_is_the_step_into_new_arrays():
+    """The node's allocation-free step writes the very values a plain step returns."""
+    plain, _ = generator()
+    node, _ = generator()
+    into = (np.zeros(12), np.zeros(len(LIMB_STATE_NAMES)), np.zeros(len(STATE_NAMES)))
+    script = {0: FWD, 150: TeleopCommand(GaitCommand(Mode.TURN_LEFT, 0.05, 0.08)),
+              300: ESTOP, 320: STOP}
+    for k in range(400):
+        t = 10.0 + 0.01 * k
+        if k in script:
+            for g in (plain, node):
+                g.offer(script[k], 'joy', t, stamp=t - 0.002)
+        a, b = plain.step(t), node.step(t, into)
+        assert all(x is y for x, y in zip((b.pressures_pa, b.limb_positions, b.state), into))
+        for x, y in zip((a.pressures_pa, a.limb_positions, a.state), into):
+            assert x.tobytes() == y.tobytes(), k   # bit for bit
+        assert a.orientation == b.orientation

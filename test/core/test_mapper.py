@@ -170,3 +170,23 @@ def test_twist_that_is_or_scales_to_inf_is_refused_not_full_deflection(lx, az):
     """1e308 / max_linear overflows to inf, which np.clip made full deflection."""
     with pytest.raises(MalformedInput, match='non-finite velocity'):
         sigma_from_twist(lx, az, 0.05, 0.5, P.sigma_max)
+
+
+def test_one_axis_maps_bit_for_bit_as_an_array_of_it():
+    """The float fast path of sigma_from_axis gives np.clip's numbers and refusals."""
+    import numpy as np
+
+    from tetrabot_ros.model.joystick import command_from_sigma, sigma_from_axis
+
+    rng = np.random.default_rng(14)
+    axes = [0.0, -0.0, 1.0, -1.0, 1.5, -1.5, 1e-300, *rng.uniform(-1.3, 1.3, 500)]
+    for a in axes:
+        fast, array = sigma_from_axis(float(a), P.sigma_max), \
+            sigma_from_axis(np.array(a), P.sigma_max)
+        assert np.float64(fast).tobytes() == np.float64(array).tobytes(), a
+    for sx, sy in rng.uniform(-P.sigma_max, P.sigma_max, (300, 2)):
+        assert command_from_sigma(float(sx), float(sy), P.deadzone, P.rho_max) == \
+            command_from_sigma(np.array(sx), np.array(sy), P.deadzone, P.rho_max)
+    for bad in (math.nan, math.inf, -math.inf):
+        with pytest.raises(ValueError, match='non-finite axis value'):
+            sigma_from_axis(bad)

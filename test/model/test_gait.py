@@ -70,7 +70,7 @@ def test_turning_while_moving_slows_one_side():
 
 
 def test_stop_is_neutral_and_pressures_follow_the_map():
-    gait = Gait(P)
+    gait = Gait(P.replace(pressure_map='linear'))   # the shifted map: test_pressure_map.py
     out = gait.evaluate(GaitCommand(), 0.37)
     assert np.allclose(out.pressures, P.pressure_offset_bar) and not out.phi.any()
     out = gait.evaluate(GaitCommand(Mode.FORWARD, 0.12, 0.12), 0.37)
@@ -96,13 +96,15 @@ def test_cog_shift_above_threshold_leans_body_toward_travel():
 
 def test_default_step_bound_admits_the_fastest_steady_gait():
     # a muscle's length swings with amplitude r phi; at 2 pi / tau per tick its pressure
-    # moves at most gain r phi 2 pi / tau per tick: 0.072 bar at rho_max (README)
+    # moves at most gain r phi 2 pi / tau per tick: 0.072 bar at rho_max (README) on the
+    # paper's map; the common-mode shift (the default) moves up to sqrt(3) times faster,
+    # 0.126 bar, above max_step_bar (test_pressure_map.py, README)
     phi = k.phi_from_radius(P.rho_max, P.limb_length)
     bound = (P.pressure_gain_bar_per_m * P.muscle_radius * phi * 2.0 * math.pi /
              P.gait_period_ticks)
     assert bound == pytest.approx(0.072, abs=5e-4)
     assert bound < P.max_step_bar
-    gait = Gait(P)
+    gait = Gait(P.replace(pressure_map='linear'))
     out = np.array([gait.evaluate(GaitCommand(Mode.FORWARD, P.rho_max, P.rho_max), t).pressures
                     for t in np.arange(TICKS + 1) * P.tick])
     assert np.abs(np.diff(out, axis=0)).max() <= bound + 1e-9
@@ -152,8 +154,10 @@ def test_pressures_stay_continuous_through_any_joystick_sequence(sequence, remap
     last = None
     tick = 0
     remap_at = {i * 97 + 13: k.orientations()[r] for i, r in enumerate(remaps)}
+    rho = 0.0
     for sx, sy, hold in sequence:
         command = command_from_params(sx, sy, P)
+        rho = max(rho, command.rho_left, command.rho_right)
         for _ in range(hold):
             if tick in remap_at:
                 gait.set_orientation(remap_at[tick])
@@ -165,7 +169,9 @@ def test_pressures_stay_continuous_through_any_joystick_sequence(sequence, remap
                 assert np.abs(out.pressures - last).max() <= P.max_step_bar + 1e-12
             last = out.pressures
             tick += 1
-    assert gait.limited_total == 0
+    # the common-mode shift moves a muscle up to sqrt(3) gain r phi 2 pi / tau per tick:
+    # above rho 0.099 m (tau 100) that exceeds max_step_bar and the limiter engages
+    assert gait.limited_total == 0 or rho > 0.099
 
 
 def test_limiter_holds_back_a_step_that_the_ramps_would_not_prevent():

@@ -700,10 +700,11 @@ def test_gait_command_layout_is_the_documented_one(start_node, ros_node, tmp_pat
     assert msg.header.stamp.sec > 0
 
 
-def test_sim_time_drives_the_timer_and_the_phase(start_node, ros_node, tmp_path, ns):
+@pytest.mark.parametrize('executor', ('events', 'single'))
+def test_sim_time_drives_the_timer_and_the_phase(start_node, ros_node, tmp_path, ns, executor):
     """With use_sim_time the gait steps on /clock and its phase is that of the sim time."""
     start_node('gait_generator', '-r', f'__ns:={ns}', '-r', f'/clock:={ns}/clock',
-               *params_args(tmp_path), '-p', 'use_sim_time:=true')
+               *params_args(tmp_path), '-p', 'use_sim_time:=true', '-p', f'executor:={executor}')
     probe = Probe(ros_node, ns)
     clock_pub = ros_node.create_publisher(Clock, f'{ns}/clock', 10)
     sim = {'t': 1000.0}

@@ -24,9 +24,9 @@ from .imu import UpTracker
 from .mapper import sigma_from_twist
 from .orientation import next_orientation, orientation_keeping_front, up_in_gait_frame
 from .self_correction import SelfCorrection
-from ..interfaces import MODES, orientation_json
+from ..interfaces import MODES, orientation_json, STATE_NAMES
 from ..model.gait import Gait, GaitOutput, Mode
-from ..model.kinematics import Orientation, orientation_for
+from ..model.kinematics import FloatArray, Orientation, orientation_for
 from ..model.pressure import PA_PER_BAR
 from ..model.topology import ROLES
 
@@ -93,32 +93,46 @@ class GeneratorOutput(NamedTuple):
     """What one step publishes."""
 
     t: float                    # the step time [s] (the header stamps)
-    pressures_pa: npt.NDArray[np.float64]    # (12,) pressure/command [Pa], physical order
-    limb_positions: list[float]  # limb_states positions, LIMB_STATE_NAMES order
-    state: list[float]          # gait/state values, STATE_NAMES order
+    pressures_pa: FloatArray    # (12,) pressure/command [Pa], physical order
+    limb_positions: FloatArray  # (8,) limb_states positions, LIMB_STATE_NAMES order
+    state: FloatArray           # gait/state values, STATE_NAMES order
     orientation: Optional[str]  # orientation JSON when the active one changed, else None
     gait: GaitOutput            # the gait's own output of the step
 
 
-def limb_positions(out: GaitOutput) -> list[float]:
-    """Return the ``limb_states`` positions of a GaitOutput, in LIMB_STATE_NAMES order."""
-    positions: list[float] = np.column_stack((out.theta, out.phi)).ravel().tolist()
+#: Where the roles' radii go among the ``gait/state`` values (STATE_NAMES order).
+_RHO = slice(6, 6 + len(ROLES))
+
+
+def limb_positions(out: GaitOutput, into: Optional[FloatArray] = None) -> FloatArray:
+    """
+    Return the ``limb_states`` positions of a GaitOutput, in LIMB_STATE_NAMES order.
+
+    ``into``: an array of 8 float64 to write them in (a message's storage), else a new one.
+    """
+    positions = np.empty(2 * len(out.theta)) if into is None else into
+    positions[0::2] = out.theta
+    positions[1::2] = out.phi
     return positions
 
 
 def state_values(out: GaitOutput, gait: Gait, requested: Orientation, self_correcting: bool,
-                 estop: bool, command_stamp: float) -> list[float]:
+                 estop: bool, command_stamp: float,
+                 into: Optional[FloatArray] = None) -> FloatArray:
     """
     Return the ``gait/state`` values of one step, in STATE_NAMES order.
 
     ``out`` is the step's GaitOutput, ``gait`` the Gait, ``requested`` the requested
     Orientation, ``estop`` whether an e-stop is latched, ``command_stamp`` [s] the
-    header stamp of the command followed (0 if none).
+    header stamp of the command followed (0 if none). ``into``: an array of
+    len(STATE_NAMES) float64 to write them in, else a new one.
     """
-    return [float(MODES.index(out.mode)), float(gait.orientation.index),
-            float(requested.index), float(gait.remapping), float(self_correcting),
-            float(estop), *(float(r) for r in out.rho), float(out.saturated),
-            float(out.limited), float(command_stamp)]
+    values = np.empty(len(STATE_NAMES)) if into is None else into
+    values[:_RHO.start] = (MODES.index(out.mode), gait.orientation.index, requested.index,
+                           gait.remapping, self_correcting, estop)
+    values[_RHO] = out.rho
+    values[_RHO.stop:] = (out.saturated, out.limited, command_stamp)
+    return values
 
 
 def _ignore(text: str) -> None:
@@ -293,8 +307,16 @@ class Generator:
         self.published = o
         return orientation_json(o)
 
-    def step(self, t: float) -> GeneratorOutput:
-        """Step the gait at ``t`` toward the selected command; return what to publish."""
+    def step(self, t: float,
+             into: Optional[tuple[FloatArray, FloatArray, FloatArray]] = None
+             ) -> GeneratorOutput:
+        """
+        Step the gait at ``t`` toward the selected command; return what to publish.
+
+        ``into``: (pressures, limb positions, state) float64 arrays that the output's
+        values are written in (the node's message storage), else new ones.
+        """
+        pressures, limbs, state = (None, None, None) if into is None else into
         was_correcting = self.correction.active
         command, source = self.selector.select(t, self.up(t))
         if was_correcting and not self.correction.active:
@@ -303,8 +325,8 @@ class Generator:
         self.t_last_step = t
         state = state_values(out, self.gait, self.requested, self.correction.active,
                              self.selector.estop_source is not None,
-                             self._stamps.get(source, 0.0))
+                             self._stamps.get(source, 0.0), state)
         orientation = None if self.gait.orientation is self.published else \
             self.orientation_message()
-        return GeneratorOutput(t, out.pressures * PA_PER_BAR, limb_positions(out), state,
-                               orientation, out)
+        return GeneratorOutput(t, np.multiply(out.pressures, PA_PER_BAR, out=pressures),
+                               limb_positions(out, limbs), state, orientation, out)

@@ -13,6 +13,7 @@ Times ``t`` are in seconds on any one clock (the node's ROS clock).
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from functools import cached_property
 from typing import Any, Mapping, Optional, Sequence, TYPE_CHECKING, Union
 
 from .commands import command_from_sigmas, ESTOP, MalformedInput, STOP, TeleopCommand
@@ -119,9 +120,14 @@ class JoyMap:
         except ValueError:
             raise MalformedInput(f'non-finite axis value ({ax}, {ay})') from None
 
+    @cached_property
+    def buttons_needed(self) -> int:
+        """Return how many buttons a Joy message needs: the highest assigned index + 1."""
+        return max(self.buttons().values()) + 1
+
     def check_buttons(self, buttons: Sequence[int]) -> None:
         """Raise MalformedInput if ``buttons`` lacks an assigned button."""
-        need = max(self.buttons().values()) + 1
+        need = self.buttons_needed
         if len(buttons) < need:
             raise MalformedInput(f'Joy has {len(buttons)} buttons, the mapping needs {need}')
 

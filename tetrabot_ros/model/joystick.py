@@ -10,7 +10,8 @@ Non-finite inputs are refused (ValueError), never limited into a deflection.
 
 from __future__ import annotations
 
-from typing import Tuple, TYPE_CHECKING
+import math
+from typing import Tuple, TYPE_CHECKING, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -31,8 +32,17 @@ def f(a: npt.ArrayLike, b: npt.ArrayLike) -> Floats:
     return switch
 
 
-def _finite(what: str, value: npt.ArrayLike) -> FloatArray:
-    """Return ``value`` as a float array; raise ValueError if any element is NaN or inf."""
+def _finite(what: str, value: npt.ArrayLike) -> Union[float, FloatArray]:
+    """
+    Return ``value`` as a float array; raise ValueError if any element is NaN or inf.
+
+    A Python float (one Joy axis, the hot path) is returned as it is: the same
+    number without an array around it.
+    """
+    if type(value) is float:
+        if math.isfinite(value):
+            return value
+        raise ValueError(f'non-finite {what} {value}')
     arr = np.asarray(value, dtype=float)
     if not np.isfinite(arr).all():
         raise ValueError(f'non-finite {what} {arr.tolist()}')
@@ -70,7 +80,10 @@ def sigma_from_voltage(volts: npt.ArrayLike, v_min: float = 1.0, v_max: float = 
 
 def sigma_from_axis(axis: npt.ArrayLike, sigma_max: float = 0.12) -> Floats:
     """Return sigma for a normalised axis value, held in [-1, 1]; NaN or inf raise ValueError."""
-    sigma: Floats = np.clip(_finite('axis value', axis), -1.0, 1.0) * sigma_max
+    value = _finite('axis value', axis)
+    if type(value) is float:     # np.clip's result for one number, without the array
+        return min(max(value, -1.0), 1.0) * sigma_max
+    sigma: Floats = np.clip(value, -1.0, 1.0) * sigma_max
     return sigma
 
 

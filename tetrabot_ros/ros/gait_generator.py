@@ -7,6 +7,8 @@ Usage: ros2 run tetrabot_ros gait_generator [--ros-args --params-file config/tet
 A thin driver of the generator core (tetrabot_ros.core.generator): inputs go to it, a
 timer of the node's clock (use_sim_time works) steps it at rate_hz and the outputs are
 published; the gait phase comes from the clock time, so timer jitter does not drift it.
+rcl's timer keeps absolute deadlines (t0 + k / rate_hz; a late tick skips to the next
+one, never bursts); a changed command steps at once and restarts the period.
 
 Subscribes (reliable, depth 10 unless noted):
   gait/command  sensor_msgs/JointState  named values mode, rho_left, rho_right,
@@ -63,12 +65,15 @@ class GaitGeneratorNode(Node):
         self.pub_limbs = self.create_publisher(JointState, Topic.LIMB_STATES, COMMAND_QOS)
         self.pub_state = self.create_publisher(JointState, Topic.GAIT_STATE, COMMAND_QOS)
         self.pub_orientation = self.create_publisher(String, Topic.ORIENTATION, LATCHED_QOS)
-        # the tick's messages, built once and refilled in place
+        # the tick's messages, built once: the core writes each step into their storage
         self._pressure = pressure_buffer()
         self._limbs = Preallocated(JointState(name=list(LIMB_STATE_NAMES)), 'position',
                                    len(LIMB_STATE_NAMES))
         self._state = Preallocated(JointState(name=list(STATE_NAMES)), 'position',
                                    len(STATE_NAMES))
+        self._into = (self._pressure.values, self._limbs.values, self._state.values)
+        self._stamped = ((self.pub_limbs, self._limbs.msg), (self.pub_state, self._state.msg))
+        self._clock = self.get_clock()
         self.create_subscription(JointState, Topic.GAIT_COMMAND, self._on_command, COMMAND_QOS)
         if self.cfg['cmd_vel_stamped']:
             from geometry_msgs.msg import TwistStamped
@@ -127,7 +132,7 @@ class GaitGeneratorNode(Node):
 
     # --- inputs -----------------------------------------------------------------------
     def _now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self._clock.now().nanoseconds * 1e-9
 
     def _on_command(self, msg):
         stamp, t = msg.header.stamp, self._now()
@@ -196,12 +201,11 @@ class GaitGeneratorNode(Node):
         self.timer.reset()
 
     def _step(self, t):
-        out = self.core.step(t)
-        self.pub_pressure.publish(self._pressure.fill(out.pressures_pa))
+        """Step the core into the messages' storage and publish them (no allocation)."""
+        out = self.core.step(t, self._into)
+        self.pub_pressure.publish(self._pressure.msg)
         sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
-        for pub, buffer, values in ((self.pub_limbs, self._limbs, out.limb_positions),
-                                    (self.pub_state, self._state, out.state)):
-            msg = buffer.fill(values)
+        for pub, msg in self._stamped:
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
             pub.publish(msg)
         if out.orientation is not None:

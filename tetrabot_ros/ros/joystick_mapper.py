@@ -67,6 +67,7 @@ class JoystickMapperNode(Node):
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._post_set)
         self.create_timer(STALE_CHECK_PERIOD, self._on_timer)
+        self._clock = self.get_clock()
         self.get_logger().info(f'mapping {self.mapper.joymap}')
 
     def _validate(self, params):
@@ -84,7 +85,7 @@ class JoystickMapperNode(Node):
         self.mapper.reconfigure(changed)
 
     def _now(self):
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self._clock.now().nanoseconds * 1e-9
 
     def _on_joy(self, msg):
         try:
@@ -94,7 +95,7 @@ class JoystickMapperNode(Node):
             return
         stamp = msg.header.stamp
         if stamp.sec == 0 and stamp.nanosec == 0:
-            stamp = self.get_clock().now().to_msg()
+            stamp = self._clock.now().to_msg()
         if result.command is not None:
             self._publish(result.command, stamp)
         for action in result.actions:

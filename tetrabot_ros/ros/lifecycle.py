@@ -15,8 +15,9 @@ Parameters are declared, and the type of every value given for them checked, by
 layers of the command line (:func:`tetrabot_ros.model.params.ros_arg_layers`).
 A node that must stop by itself (its hardware is gone) sets ``exit_code``; the
 loop ends, ``on_shutdown()`` runs and the executable exits with that status.
-A node with a ``make_executor()`` method is spun by the executor it returns
-(default: SingleThreadedExecutor).
+Every node declares the one ``executor`` parameter (``parameters.EXECUTOR``: events or
+single) and is spun on the executor it names (:func:`~tetrabot_ros.ros.session.executor_for`),
+or on the one its ``make_executor()`` method returns.
 """
 
 import contextlib

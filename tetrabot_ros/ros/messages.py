@@ -58,6 +58,11 @@ class Preallocated:
         self.msg = msg   # the setter may have copied: view what the message holds
         self._view = np.frombuffer(getattr(msg, field), dtype=np.float64)
 
+    @property
+    def values(self):
+        """Return the writable float64 array of the field: writing it writes the message."""
+        return self._view
+
     def fill(self, values):
         """Copy ``values`` (exactly ``size`` numbers) in; return the message."""
         self._view[:] = values

@@ -89,9 +89,10 @@ def spinning(make_node, context=None, make_executor=None):
     Yield (node, executor): ``make_node()`` added to an executor on ``context``.
 
     ``make_executor()`` gives the executor; default: the node's own ``make_executor``
-    method, else :func:`executor_for` its ``executor`` parameter (SingleThreadedExecutor
-    for a node without one). When the block ends the node's ``on_shutdown()`` runs
-    first, while the context is up, then executor and node go.
+    method, else :func:`executor_for` its ``executor`` parameter (every node of ours has
+    it; SingleThreadedExecutor for a plain node without one, as :func:`session` makes).
+    When the block ends the node's ``on_shutdown()`` runs first, while the context is
+    up, then executor and node go.
     """
     node = make_node()
     executor = None
