@@ -8,8 +8,11 @@ Run: ``python benchmarks/bench_stereo.py [--frames N] [--seconds S] [--no-dds] [
    side-by-side bgr8 frame to packed disparity, depth and preview message data
    (split, mono8, rectification, StereoBM with block size 21 and 64 disparities,
    depth, preview, obstacle range), and the ratio to bare OpenCV StereoBM on the
-   same rectified pair in the same run. Goals (issue 5): 240 fps or more, ratio 0.8
-   or more.
+   same rectified pair in the same run. Goals: 240 fps or more (issue 5), ratio 0.9
+   or more (issue 14). Also measured, not goals: the outputs the launch graph
+   consumes (preview and obstacle range: the operator console), the obstacle range
+   alone, and the grey conversion and rectification alone (what no StereoDepth can
+   skip: the ratio's ceiling).
 2. DDS: stereo_camera replays a rendered video at 60 fps into stereo_depth (two
    processes, own ROS domain, loopback); a probe counts camera frames whose depth
    never arrives and the latency from the camera stamp to the depth's arrival at
@@ -31,7 +34,7 @@ from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 from tetrabot_ros.vision import synthetic
 from tetrabot_ros.vision.calibration import rectify_pair
 from tetrabot_ros.vision.camera_info import write_calibration
-from tetrabot_ros.vision.depth import make_matcher, MatcherParams, StereoDepth
+from tetrabot_ros.vision.depth import make_matcher, MatcherParams, OUTPUTS, StereoDepth
 from tetrabot_ros.vision.frames import image_fields, side_by_side
 from tetrabot_ros.vision.stereo_model import StereoModel
 
@@ -54,7 +57,7 @@ def per_frame(fn, frames):
     return (time.perf_counter() - t0) / frames
 
 
-GOAL_FPS, GOAL_RATIO = 240.0, 0.8
+GOAL_FPS, GOAL_RATIO = 240.0, 0.9
 
 
 def bench_core(calibration, frame, frames, rounds=7):
@@ -65,22 +68,40 @@ def bench_core(calibration, frame, frames, rounds=7):
     gray = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
     rect_left, rect_right = core.model.rectify(gray[:, :320], gray[:, 320:])
 
-    def full():
-        result = core.process_frame(frame, 'bgr8')
-        for image, encoding in ((result.disparity, '32FC1'), (result.depth, '32FC1'),
-                                (result.preview, 'mono8')):
-            image_fields(image, encoding)
+    def packed(outputs):
+        def run():
+            result = core.process_frame(frame, 'bgr8', outputs=outputs)
+            for image, encoding in ((result.disparity, '32FC1'), (result.depth, '32FC1'),
+                                    (result.preview, 'mono8')):
+                if image is not None:
+                    image_fields(image, encoding)
+        return run
 
-    times = {'core': [], 'bm': []}
-    for _ in range(rounds):  # interleaved, so both see the same machine load
-        times['core'].append(per_frame(full, frames))
-        times['bm'].append(per_frame(lambda: bare.compute(rect_left, rect_right), frames))
+    def rectify():
+        grey = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
+        core.model.rectify(grey[:, :320], grey[:, 320:])
+
+    runs = {'core': packed(OUTPUTS), 'bm': lambda: bare.compute(rect_left, rect_right),
+            'console': packed({'preview', 'range'}), 'range': packed({'range'}),
+            'rectify': rectify}
+    times = {name: [] for name in runs}
+    for _ in range(rounds):  # interleaved, so all see the same machine load
+        for name, run in runs.items():
+            times[name].append(per_frame(run, frames))
     core_fps, bm_fps = 1.0 / min(times['core']), 1.0 / min(times['bm'])
     print(f'core, one core, {frames} frames x {rounds} rounds (best round): '
           f'{core_fps:.0f} fps (goal >= 240); bare StereoBM {bm_fps:.0f} fps; '
-          f'ratio {core_fps / bm_fps:.2f} (goal >= 0.8)')
+          f'ratio {core_fps / bm_fps:.2f} (goal >= {GOAL_RATIO})')
     print(f'  median rounds: core {1 / np.median(times["core"]):.0f} fps, '
           f'StereoBM {1 / np.median(times["bm"]):.0f} fps')
+    for name, what in (('console', 'preview and obstacle range'),
+                       ('range', 'obstacle range alone')):
+        print(f'  {what}: {1 / min(times[name]):.0f} fps, ratio '
+              f'{min(times["bm"]) / min(times[name]):.2f}')
+    rectify_s = min(times['rectify'])
+    print(f'  grey conversion and rectification alone: {1e6 * rectify_s:.0f} us a frame, '
+          f'{100 * rectify_s / min(times["bm"]):.1f} % of StereoBM: ratio ceiling '
+          f'{min(times["bm"]) / (min(times["bm"]) + rectify_s):.2f}')
     return [what for what, ok in ((f'core {core_fps:.0f} fps', core_fps >= GOAL_FPS),
                                   (f'ratio {core_fps / bm_fps:.2f}',
                                    core_fps / bm_fps >= GOAL_RATIO)) if not ok]

@@ -262,6 +262,44 @@ class PairSender:
             pub.publish(msg)
 
 
+def test_only_outputs_with_subscribers_are_computed(rig, ros_node):
+    """A stereo_depth in this process: its core counts what it computed for each topic."""
+    from sensor_msgs.msg import Image, Range
+    from tetrabot_ros.ros.stereo_depth import StereoDepthNode
+    from tetrabot_ros.vision.depth import StereoDepth
+    from tetrabot_ros.vision.stereo_model import StereoModel
+    node = StereoDepthNode(context=ros_node.context)
+    ros_node.executor.add_node(node)
+    pair = PairSender(ros_node, rig, 300)
+
+    def send_until(condition, timeout=15.0):
+        """Send a set at a time (one executor spins both nodes) until ``condition()``."""
+        return ros_node.spin_until(lambda: condition() or (
+            ros_node.spin_until(condition, 0.2) or pair.send()), timeout)
+
+    try:
+        # Nobody listens: pairs are checked (the model is built) but not matched.
+        assert send_until(lambda: node.depth is not None)
+        send_until(lambda: False, 0.5)
+        assert not node.depth.computed
+        rec = Recorder(ros_node, {'obstacle_range': Range})
+        assert send_until(lambda: rec.count('obstacle_range') >= 3)
+        assert set(node.depth.computed) == {'range'}
+        frame = rig['frame']
+        core = StereoDepth(StereoModel(*rig['calibration']))
+        expected = core.process(frame[:, :320], frame[:, 320:])
+        assert rec.last('obstacle_range').range == pytest.approx(expected.obstacle_range,
+                                                                 rel=1e-6)
+        previews = Recorder(ros_node, {'stereo/depth/preview': Image})
+        assert send_until(lambda: previews.count('stereo/depth/preview') >= 2)
+        computed = node.depth.computed
+        assert set(computed) == {'range', 'preview'} and computed['range'] > computed['preview']
+        assert bytes(previews.last('stereo/depth/preview').data) == expected.preview.tobytes()
+    finally:
+        ros_node.executor.remove_node(node)
+        node.destroy_node()
+
+
 @pytest.mark.slow
 def test_depth_drops_pairs_that_do_not_match_their_camera_info(rig, start_node, ros_node):
     node = start_node('stereo_depth')

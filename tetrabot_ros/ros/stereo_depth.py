@@ -14,6 +14,11 @@ the left image's stamp and frame_id:
                          central range_roi_width x range_roi_height of the image
                          (+inf if less than range_min_valid of it is seen)
 
+Only what has a subscriber is computed: each pair is rectified and matched only if
+one of the four topics has one, the depth image only for stereo/depth, the preview
+only for stereo/depth/preview, and the obstacle range from the disparities of its
+region only for obstacle_range (the operator console's and the recorder's).
+
 Matcher parameters have stereo_image_proc's names and ranges and, like the camera
 choice, can be changed at runtime. CAMERA is the `camera` parameter or, with
 follow_orientation, the camera_limbs entry (one image-topic prefix per limb 1..4)
@@ -41,7 +46,7 @@ from ..model.topology import ROLES
 from ..vision.camera_info import CameraCalibration
 from ..vision.camera_select import camera_for_orientation, check_camera_limbs
 from ..vision.depth import MatcherParams, RangeParams, RANGES, StereoDepth
-from ..vision.frames import image_array, image_fields, to_mono8
+from ..vision.frames import image_array, image_fields
 from ..vision.stereo_model import StereoModel
 from ..vision.sync import ExactSync
 
@@ -64,8 +69,8 @@ def _info_key(info):
 class StereoDepthNode(Node):
     """Runs the StereoDepth core on paired left/right images of the chosen camera."""
 
-    def __init__(self):
-        super().__init__('stereo_depth')
+    def __init__(self, **kwargs):
+        super().__init__('stereo_depth', **kwargs)
         self.depth = None
         declare_parameters(self, stereo_depth_parameters())
         try:
@@ -185,18 +190,27 @@ class StereoDepthNode(Node):
             self._model_key = key
         return self.depth
 
-    def _mono(self, image, info, side):
+    def _image(self, image, info, side):
         if (image.width, image.height) != (info.width, info.height):
             raise ValueError(f'{side} image is {image.width}x{image.height}, its camera_info '
                              f'is for {info.width}x{info.height}')
-        return to_mono8(image_array(image.height, image.width, image.encoding, image.step,
-                                    image.data), image.encoding)
+        return image_array(image.height, image.width, image.encoding, image.step, image.data)
+
+    def consumed(self):
+        """Return the StereoDepth outputs whose topics have subscribers now."""
+        return frozenset(name for name, pub in self.pubs.items()
+                         if pub.get_subscription_count())
 
     def _on_pair(self, left_image, left_info, right_image, right_info):
-        try:
+        outputs = self.consumed()
+        try:  # checked even when nothing is consumed, so a bad camera is reported
             depth = self._stereo_depth(left_info, right_info)
-            result = depth.process(self._mono(left_image, left_info, 'left'),
-                                   self._mono(right_image, right_info, 'right'))
+            left = self._image(left_image, left_info, 'left')
+            right = self._image(right_image, right_info, 'right')
+            if not outputs:
+                return
+            result = depth.process(left, right, outputs,
+                                   (left_image.encoding, right_image.encoding))
         except (ValueError, cv2.error) as err:
             self.get_logger().warning(f'{self.camera}: pair dropped: {err}',
                                       throttle_duration_sec=5.0)
@@ -204,9 +218,9 @@ class StereoDepthNode(Node):
         self.publish(result, left_image.header)
 
     def publish(self, result, header):
-        """Publish one DepthResult with the left image's ``header``."""
+        """Publish the outputs a DepthResult holds with the left image's ``header``."""
         pubs = self.pubs
-        if pubs['disparity'].get_subscription_count():
+        if result.disparity is not None:
             msg = DisparityImage(header=header, f=result.f, t=result.baseline,
                                  min_disparity=result.min_disparity,
                                  max_disparity=result.max_disparity, delta_d=result.delta_d)
@@ -214,14 +228,16 @@ class StereoDepthNode(Node):
             x, y, w, h = result.valid_window
             msg.valid_window = RegionOfInterest(x_offset=x, y_offset=y, width=w, height=h)
             pubs['disparity'].publish(msg)
-        if pubs['depth'].get_subscription_count():
+        if result.depth is not None:
             pubs['depth'].publish(Image(header=header, **image_fields(result.depth, '32FC1')))
-        if pubs['preview'].get_subscription_count():
+        if result.preview is not None:
             pubs['preview'].publish(Image(header=header,
                                           **image_fields(result.preview, 'mono8')))
-        pubs['range'].publish(Range(
-            header=header, radiation_type=Range.INFRARED, field_of_view=result.field_of_view,
-            min_range=result.min_range, max_range=result.max_range, range=result.obstacle_range))
+        if result.obstacle_range is not None:
+            pubs['range'].publish(Range(
+                header=header, radiation_type=Range.INFRARED,
+                field_of_view=result.field_of_view, min_range=result.min_range,
+                max_range=result.max_range, range=result.obstacle_range))
 
 
 def main(args=None):

@@ -5,8 +5,13 @@ Parameter names, ranges and the DisparityImage conventions follow stereo_image_p
 OpenCV's fixed-point disparity (1/16 px) becomes d = d_fp / 16 - (cx_l - cx_r),
 invalid pixels keep OpenCV's marker (below min_disparity), depth is Z = f T / d
 in metres with NaN where invalid (REP-118).
+
+Only the outputs asked for are computed (``outputs``: a subset of OUTPUTS); the
+obstacle range comes from the disparities of its region alone, the same number
+as from the full depth image.
 """
 
+import collections
 import dataclasses
 import math
 
@@ -17,6 +22,8 @@ from .frames import split_side_by_side, to_mono8
 
 BLOCK_MATCHING, SEMI_GLOBAL_BLOCK_MATCHING = 0, 1
 DPP = 16  # OpenCV disparities per pixel (fixed point)
+#: What StereoDepth can compute for a pair; each is computed only when asked for.
+OUTPUTS = frozenset(('disparity', 'depth', 'preview', 'range'))
 
 # name: (from, to, step, description); a step of 0 means any value in the range.
 RANGES = {
@@ -152,7 +159,7 @@ class RangeParams:
 
 @dataclasses.dataclass
 class DepthResult:
-    """Everything stereo_depth publishes for one pair (images as numpy arrays)."""
+    """Everything stereo_depth publishes for one pair; an output not asked for is None."""
 
     disparity: np.ndarray  # float32 pixels, stereo_image_proc convention
     depth: np.ndarray  # float32 metres, NaN invalid
@@ -169,74 +176,135 @@ class DepthResult:
     field_of_view: float  # radians, width of the range region
 
 
+def check_outputs(outputs):
+    """Return ``outputs`` as a frozenset of OUTPUTS names; raise ValueError naming the fix."""
+    outputs = frozenset(outputs)
+    if not outputs <= OUTPUTS:
+        raise ValueError(f'unknown outputs {", ".join(sorted(outputs - OUTPUTS))} (use '
+                         f'{", ".join(sorted(OUTPUTS))})')
+    return outputs
+
+
 class StereoDepth:
-    """Rectify, match and convert: the core of the stereo_depth node."""
+    """
+    Rectify, match and convert: the core of the stereo_depth node.
+
+    No image is copied between split, colour conversion, rectification and
+    matching (OpenCV reads the halves of a frame in place). ``computed`` counts
+    the pairs each output was computed for.
+    """
 
     def __init__(self, model, params=None, range_params=None):
         """Use ``model`` (a StereoModel) with matcher ``params`` and ``range_params``."""
         self.model = model
         self.range_params = range_params or RangeParams()
+        self.computed = collections.Counter()
         self.set_params(params or MatcherParams())
 
     def set_params(self, params):
         """Switch to new MatcherParams (checked against the image size)."""
         params.check_fits(*self.model.size)
         self.params, self.matcher = params, make_matcher(params)
+        self._valid_window = params.valid_window(*self.model.size)
 
     def match(self, left_rect, right_rect):
         """Return OpenCV's int16 fixed-point disparity of a rectified mono8 pair."""
         return self.matcher.compute(left_rect, right_rect)
 
-    def process(self, left, right):
-        """Return the DepthResult of a raw (unrectified) mono8 pair."""
-        return self.convert(self.match(*self.model.rectify(left, right)))
+    def process(self, left, right, outputs=OUTPUTS, encoding='mono8'):
+        """
+        Return the DepthResult (``outputs`` only) of a raw (unrectified) pair.
 
-    def process_frame(self, frame, encoding='bgr8', left_half='first'):
-        """Return the DepthResult of one side-by-side frame."""
+        ``encoding`` is the pair's, or a (left, right) pair of encodings. With no
+        outputs asked for, nothing is matched.
+        """
+        outputs = check_outputs(outputs)
+        if not outputs:
+            return self.convert(None, outputs)
+        encodings = (encoding, encoding) if isinstance(encoding, str) else encoding
+        left, right = (to_mono8(image, code) for image, code in zip((left, right), encodings))
+        return self.convert(self.match(*self.model.rectify(left, right)), outputs)
+
+    def process_frame(self, frame, encoding='bgr8', left_half='first', outputs=OUTPUTS):
+        """Return the DepthResult (``outputs`` only) of one side-by-side frame."""
         left, right = split_side_by_side(to_mono8(frame, encoding), left_half)
-        return self.process(left, right)
+        return self.process(left, right, outputs)
 
-    def convert(self, disparity16):
-        """Return the DepthResult for OpenCV's fixed-point disparity image."""
+    def convert(self, disparity16, outputs=OUTPUTS):
+        """Return the DepthResult (``outputs`` only) for OpenCV's fixed-point disparity image."""
+        outputs = check_outputs(outputs)
         p, model = self.params, self.model
-        disparity = np.multiply(disparity16, 1.0 / DPP, dtype=np.float32)
-        if model.cx_offset:
-            disparity -= np.float32(model.cx_offset)
-            invalid = (disparity16 < p.min_disparity * DPP) | (disparity <= 0.0)
-        else:  # OpenCV's marker and d <= 0 in one comparison
-            invalid = disparity16 < max(p.min_disparity * DPP, 1)
+        disparity = depth = preview = near = None
         f_t = model.f * model.baseline
-        with np.errstate(divide='ignore', invalid='ignore'):
-            depth = np.divide(np.float32(f_t), disparity, dtype=np.float32)
-        depth[invalid] = np.nan
-        floor = np.int16(min(max(p.min_disparity * DPP, -32768), 32767))
-        preview = cv2.convertScaleAbs(
-            np.maximum(disparity16, floor),
-            alpha=255.0 / (DPP * p.disparity_range), beta=-255.0 * p.min_disparity /
-            p.disparity_range)
-        near, fov = self._obstacle_range(depth)
+        if outputs & {'disparity', 'depth'}:
+            disparity = self._disparity(disparity16)
+        if 'depth' in outputs:
+            with np.errstate(divide='ignore', invalid='ignore'):
+                depth = np.divide(np.float32(f_t), disparity, dtype=np.float32)
+            depth[self._invalid(disparity16, disparity)] = np.nan
+        if 'preview' in outputs:  # OpenCV's marker (below min_disparity) is black
+            floor = float(min(max(p.min_disparity * DPP, -32768), 32767))
+            preview = cv2.convertScaleAbs(
+                cv2.max(disparity16, floor), alpha=255.0 / (DPP * p.disparity_range),
+                beta=-255.0 * p.min_disparity / p.disparity_range)
+        if 'range' in outputs:
+            near = self._obstacle_range(disparity16)
+        self.computed.update(outputs)
         return DepthResult(
-            disparity=disparity, depth=depth, preview=preview,
-            valid_window=p.valid_window(*model.size), f=model.f, baseline=model.baseline,
-            min_disparity=float(p.min_disparity), max_disparity=float(p.max_disparity),
-            delta_d=1.0 / DPP, obstacle_range=near, min_range=f_t / max(p.max_disparity, 1),
-            max_range=self.max_range(), field_of_view=fov)
+            disparity=disparity if 'disparity' in outputs else None, depth=depth,
+            preview=preview, valid_window=self._valid_window, f=model.f,
+            baseline=model.baseline, min_disparity=float(p.min_disparity),
+            max_disparity=float(p.max_disparity), delta_d=1.0 / DPP, obstacle_range=near,
+            min_range=f_t / max(p.max_disparity, 1), max_range=self.max_range(),
+            field_of_view=2.0 * math.atan(self._range_region()[2] / (2.0 * model.f)))
+
+    def _disparity(self, disparity16):
+        """Return d = d_fp / 16 - (cx_l - cx_r) in float32 pixels."""
+        disparity = disparity16.astype(np.float32)
+        disparity *= np.float32(1.0 / DPP)  # exact: a power of two
+        if self.model.cx_offset:
+            disparity -= np.float32(self.model.cx_offset)
+        return disparity
+
+    def _invalid(self, disparity16, disparity):
+        """Return where there is no depth: OpenCV's marker or d <= 0."""
+        if self.model.cx_offset:
+            return (disparity16 < self.params.min_disparity * DPP) | (disparity <= 0.0)
+        return disparity16 < max(self.params.min_disparity * DPP, 1)  # both in one comparison
 
     def max_range(self):
         """Return the far limit of the range: range_max, or less if min_disparity is above 1."""
         f_t = self.model.f * self.model.baseline
         return min(self.range_params.max_range, f_t / max(self.params.min_disparity, 1))
 
-    def _obstacle_range(self, depth):
-        rp = self.range_params
-        height, width = depth.shape
+    def _range_region(self):
+        """Return (x, y, width, height) of the central region of the obstacle range."""
+        rp, (width, height) = self.range_params, self.model.size
         w, h = max(1, int(round(width * rp.roi_width))), max(1, int(round(height * rp.roi_height)))
-        x0, y0 = (width - w) // 2, (height - h) // 2
-        region = depth[y0:y0 + h, x0:x0 + w]
-        values = region[np.isfinite(region)]
-        fov = 2.0 * math.atan(w / (2.0 * self.model.f))
+        return (width - w) // 2, (height - h) // 2, w, h
+
+    def _obstacle_range(self, disparity16):
+        """
+        Return the range_percentile of the depths Z = f T / d in the central region.
+
+        Z falls as d rises, for float32 division too, so the k-th smallest depth is
+        f T over the k-th largest disparity: only the region's disparities are
+        looked at, and the depth of one of them is computed.
+        """
+        x0, y0, w, h = self._range_region()
+        region = disparity16[y0:y0 + h, x0:x0 + w]
+        if self.model.cx_offset:
+            disparity = self._disparity(region)
+            values = disparity[~self._invalid(region, disparity)]
+        else:  # the fixed-point values, in the order of their disparities
+            values = region[~self._invalid(region, None)]
+        rp = self.range_params
         if values.size < rp.min_valid * region.size:
-            return math.inf, fov
-        k = int(round(rp.percentile / 100.0 * (values.size - 1)))
-        near = float(np.partition(values, k)[k])
-        return (near if near <= self.max_range() else math.inf), fov
+            return math.inf
+        k = values.size - 1 - int(round(rp.percentile / 100.0 * (values.size - 1)))
+        d = np.sort(values)[k:k + 1]  # numpy 2 sorts (SIMD) faster than it partitions
+        if d.dtype != np.float32:
+            d = self._disparity(d)
+        f_t = self.model.f * self.model.baseline
+        near = float(np.divide(np.float32(f_t), d, dtype=np.float32)[0])
+        return near if near <= self.max_range() else math.inf
