@@ -48,6 +48,53 @@ def test_a_constant_bend_puts_every_tip_on_the_pcc_arc(twin):
     assert worst < 0.003, f'tip {worst * 1e3:.2f} mm off the PCC arc'
 
 
+def _rot(axis, a):
+    c, s = np.cos(a), np.sin(a)
+    i, j = [(1, 2), (2, 0)][axis]
+    r = np.eye(3)
+    r[i, i], r[i, j], r[j, i], r[j, j] = c, -s, s, c
+    return r
+
+
+def test_each_hinge_pair_turns_its_segment_onto_the_arc_axis():
+    """Joint i's frame, composed from the returned angles, has J^i's z axis; shapes broadcast."""
+    n = 8
+    theta = np.linspace(-3.0, 3.0, 4)
+    phi = np.linspace(0.0, 1.4, 3)[:, None]
+    ax, ay = hinge_angles(theta, phi, n)
+    assert ax.shape == ay.shape == (3, 4, n)
+    for r in range(3):
+        for c in range(4):
+            frame = np.eye(3)
+            for i in range(n):
+                frame = frame @ _rot(0, ax[r, c, i]) @ _rot(1, ay[r, c, i])
+                a, th = (i + 1) * phi[r, 0] / n, theta[c]
+                want = [np.cos(th) * np.sin(a), np.sin(th) * np.sin(a), np.cos(a)]
+                np.testing.assert_allclose(frame[:, 2], want, atol=1e-12)
+
+
+def test_servo_targets_and_stiffness_follow_every_limb():
+    """A limb whose shape holds keeps its targets; each limb's targets are its own (theta, phi)."""
+    t = Twin(PARAMS)
+    n = t.twin.segments
+    bent = kinematics.lengths_from_config(0.7, 0.6, PARAMS.muscle_radius)
+    p = np.tile(bent * PARAMS.pressure_gain_bar_per_m + 1.0, 4)
+    for step in range(3):              # limb 2's bend turns by 120 deg a step
+        p[3:6] = np.roll(bent, step) * PARAMS.pressure_gain_bar_per_m + 1.0 + 0.1 * step
+        t.command(p)
+        t.advance(1.0)                 # the regulators settle: stiffness is that of p
+        ax, ay = hinge_angles(t.theta, t.phi, n)
+        want = np.clip(np.stack((ax, ay), axis=-1), -t.twin.hinge_range, t.twin.hinge_range)
+        np.testing.assert_allclose(t.data.ctrl, want.reshape(-1), atol=1e-12)
+        mean = t.bank.pressure(t.t).reshape(4, 3).mean(axis=1)
+        kp = t.twin.stiffness_vented + t.twin.stiffness_per_bar * mean
+        np.testing.assert_allclose(t.model.actuator_gainprm[:, 0], np.repeat(kp, 2 * n),
+                                   rtol=1e-3)
+        np.testing.assert_array_equal(t.model.actuator_biasprm[:, 1],
+                                      -t.model.actuator_gainprm[:, 0])
+    assert np.ptp(t.theta) > 0.1, 'limb 2 turned its bend round: the limbs differ'
+
+
 def test_the_shape_follows_the_differential_pressure(twin):
     """Pressures of a gait tick, lagged and settled: the limb takes eq (2)'s (theta, phi)."""
     l = kinematics.lengths_from_config(0.7, 0.6, PARAMS.muscle_radius)  # noqa: E741

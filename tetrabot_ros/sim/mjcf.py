@@ -21,6 +21,9 @@ from ..model.kinematics import limb_rotations
 
 #: The paper's stereo camera: 60 mm baseline, on the top limb's tip.
 STEREO_BASELINE = 0.060
+#: The floor plane's rendering grid [m] (MuJoCo draws a plane as quads of this size; no
+#: effect on contact). 0.1 m made llvmpipe spend 3/4 of a stereo frame on 160 000 quads.
+FLOOR_GRID = 0.5
 
 
 @dataclass(frozen=True)
@@ -77,33 +80,41 @@ def hinge_angles(theta, phi, segments):
     """
     theta, phi = np.broadcast_arrays(np.asarray(theta, dtype=float),
                                      np.asarray(phi, dtype=float))
-    a = phi / segments
-    ct, st = np.cos(theta), np.sin(theta)
     ax = np.empty(theta.shape + (segments,))
     ay = np.empty_like(ax)
-    frame = np.broadcast_to(np.eye(3), theta.shape + (3, 3))
-    for i in range(1, segments + 1):
-        sa, ca = np.sin(i * a), np.cos(i * a)
-        want = np.stack((ct * sa, st * sa, ca), axis=-1)          # z axis of J^i
-        local = np.einsum('...ji,...j->...i', frame, want)        # in the reached frame
-        ay[..., i - 1] = np.arcsin(np.clip(local[..., 0], -1.0, 1.0))
-        ax[..., i - 1] = np.arctan2(-local[..., 1], local[..., 2])
-        frame = frame @ _rx(ax[..., i - 1]) @ _ry(ay[..., i - 1])
+    rows_x, rows_y = ax.reshape(-1, segments), ay.reshape(-1, segments)
+    for k, (th, ph) in enumerate(zip(theta.ravel().tolist(), phi.ravel().tolist())):
+        rows_x[k], rows_y[k] = _chain(th, ph / segments, segments)
     return ax, ay
 
 
-def _rx(a):
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack((np.stack((o, z, z), -1), np.stack((z, c, -s), -1),
-                     np.stack((z, s, c), -1)), -2)
+def _chain(theta, a, segments):
+    """
+    Return the lists of x and y hinge angles of one limb, joint turn ``a`` = phi / N.
 
-
-def _ry(a):
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack((np.stack((c, z, s), -1), np.stack((z, o, z), -1),
-                     np.stack((-s, z, c), -1)), -2)
+    Scalar arithmetic: the twin calls this every servo period for four limbs, where
+    numpy's per-call cost on 3-vectors would dominate. The reached frame (columns
+    x, y, z) is carried as nine floats and turned by R_X(ax) R_Y(ay) in closed form.
+    """
+    ct, st = math.cos(theta), math.sin(theta)
+    x0, x1, x2, y0, y1, y2, z0, z1, z2 = 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0
+    ax, ay = [], []
+    for i in range(1, segments + 1):
+        sa = math.sin(i * a)
+        w0, w1, w2 = ct * sa, st * sa, math.cos(i * a)         # z axis of J^i
+        lx = min(1.0, max(-1.0, x0 * w0 + x1 * w1 + x2 * w2))  # in the reached frame
+        ly = y0 * w0 + y1 * w1 + y2 * w2
+        lz = z0 * w0 + z1 * w1 + z2 * w2
+        ax.append(math.atan2(-ly, lz))
+        ay.append(math.asin(lx))
+        rho = math.hypot(ly, lz)
+        c, s = (lz / rho, -ly / rho) if rho > 0.0 else (1.0, 0.0)     # cos, sin of ax
+        cb = math.sqrt(1.0 - lx * lx)                                  # cos ay; sin ay = lx
+        y0, y1, y2, z0, z1, z2 = (c * y0 + s * z0, c * y1 + s * z1, c * y2 + s * z2,
+                                  c * z0 - s * y0, c * z1 - s * y1, c * z2 - s * y2)
+        x0, x1, x2, z0, z1, z2 = (cb * x0 - lx * z0, cb * x1 - lx * z1, cb * x2 - lx * z2,
+                                  lx * x0 + cb * z0, lx * x1 + cb * z1, lx * x2 + cb * z2)
+    return ax, ay
 
 
 def _quat(R):
@@ -151,8 +162,9 @@ def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
     """
     Return the MJCF text of the robot (limb length ``limb_length``) in ``scene``.
 
-    The hub starts at the world origin raised by ``start_height`` (default: straight
-    lower limbs just touching the floor), limb 2 along +X.
+    The hub starts at the scene's start point (default the world origin) raised by
+    ``start_height`` (default: straight lower limbs just touching the ground) above the
+    floor or the box top under it (``Scene.ground_under``), limb 2 along +X.
     """
     tp = twin or TwinParams()
     friction = tp.friction if scene is None or scene.friction is None else scene.friction
@@ -160,6 +172,8 @@ def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
     if start_height is None:
         lowest = float(np.min(limb_rotations()[:, 2, 2])) * L   # straight limb tips, z
         start_height = -lowest + rad + 0.002
+    x0, y0 = (0.0, 0.0) if scene is None else scene.start
+    z0 = start_height + (0.0 if scene is None else scene.ground_under(x0, y0))
     hub_mass = tp.total_mass - 4.0 * tp.limb_mass
     world = f'friction="{_f(friction, 0.005, 0.0001)}" contype="2" conaffinity="1"'
     boxes = []
@@ -167,7 +181,7 @@ def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
         half = [s / 2.0 for s in box.size]
         quat = (math.cos(box.yaw / 2.0), 0.0, 0.0, math.sin(box.yaw / 2.0))
         boxes.append(f'<geom name="{box.name}" type="box" size="{_f(*half)}" '
-                     f'pos="{_f(*box.pos)}" quat="{_f(*quat)}" rgba="0.6 0.5 0.4 1" {world}/>')
+                     f'pos="{_f(*box.pos)}" quat="{_f(*quat)}" material="speckle" {world}/>')
     limbs = '\n'.join(_limb(k, L, tp) for k in (1, 2, 3, 4))
     actuated = [f'limb{k}_j{i}{axis}' for k in (1, 2, 3, 4)
                 for i in range(1, tp.segments + 1) for axis in 'xy']
@@ -185,12 +199,16 @@ def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
   <texture name="grid" type="2d" builtin="checker" rgb1="0.3 0.35 0.4" rgb2="0.4 0.45 0.5"
     width="256" height="256"/>
   <material name="grid" texture="grid" texrepeat="10 10"/>
+  <!-- random texture on scene boxes: stereo block matching needs texture -->
+  <texture name="speckle" type="2d" builtin="flat" mark="random" random="0.5"
+    rgb1="0.2 0.2 0.2" markrgb="0.9 0.9 0.9" width="512" height="512"/>
+  <material name="speckle" texture="speckle"/>
 </asset>
 <worldbody>
 <light pos="0 0 3" dir="0 0 -1" castshadow="false" directional="true"/>
-<geom name="floor" type="plane" size="20 20 0.1" material="grid" {world}/>
+<geom name="floor" type="plane" size="20 20 {_f(FLOOR_GRID)}" material="grid" {world}/>
 {chr(10).join(boxes)}
-<body name="hub" pos="0 0 {_f(start_height)}">
+<body name="hub" pos="{_f(x0, y0, z0)}">
 <freejoint name="hub"/>
 <geom name="hub" type="sphere" size="{_f(tp.hub_radius)}" mass="{_f(hub_mass)}"
   contype="1" conaffinity="2" condim="3"/>

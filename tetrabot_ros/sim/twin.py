@@ -30,6 +30,7 @@ from ..install_hint import install_line
 from ..model.kinematics import config_from_lengths, limb_axes
 
 LIMBS, MUSCLES = 4, 3
+_LIMB1_AXIS = limb_axes()[0]
 
 
 def import_mujoco():
@@ -83,6 +84,13 @@ class Twin:
         self._hub = self.model.body('hub').id
         self._imu = [self.model.sensor(name) for name in ('imu_acc', 'imu_gyro', 'imu_quat')]
         self._renderers = {}
+        n = self.twin.segments
+        # views into MuJoCo's buffers, written in place every servo period (no copies)
+        self._ctrl = self.data.ctrl.reshape(LIMBS, n, 2)                 # limb, joint, x/y
+        self._kp = self.model.actuator_gainprm[:, 0].reshape(LIMBS, 2 * n)
+        self._kp_bias = self.model.actuator_biasprm[:, 1].reshape(LIMBS, 2 * n)
+        self._xpos, self._xmat = self.data.xpos[self._hub], self.data.xmat[self._hub]
+        self._hinges = [None] * LIMBS        # per limb: the (theta, phi) last solved
         self.theta = np.zeros(LIMBS)
         self.phi = np.zeros(LIMBS)
         self._apply(self.bank.pressure(0.0))
@@ -127,25 +135,27 @@ class Twin:
 
     def _apply(self, p):
         """Set servo targets and stiffness from regulator output pressures ``p`` [bar]."""
-        n = self.twin.segments
         per_limb = p.reshape(LIMBS, MUSCLES)
         mean = per_limb.mean(axis=1)
         lengths = (per_limb - mean[:, None]) / self.params.pressure_gain_bar_per_m
         self.theta, self.phi = config_from_lengths(lengths, self.params.muscle_radius)
-        ax, ay = hinge_angles(self.theta, self.phi, n)
-        ctrl = np.stack((ax, ay), axis=-1).reshape(-1)                # limb, joint, x/y
-        np.clip(ctrl, -self.twin.hinge_range, self.twin.hinge_range, out=ctrl)
-        self.data.ctrl[:] = ctrl
-        kp = np.repeat(self.twin.stiffness_vented +
-                       self.twin.stiffness_per_bar * np.maximum(mean, 0.0), 2 * n)
-        self.model.actuator_gainprm[:, 0] = kp
-        self.model.actuator_biasprm[:, 1] = -kp
+        limit = self.twin.hinge_range
+        for k, (theta, phi) in enumerate(zip(self.theta.tolist(), self.phi.tolist())):
+            last = self._hinges[k]
+            if last is None or last[0] != theta or last[1] != phi:  # else: targets hold
+                ax, ay = hinge_angles(theta, phi, self.twin.segments)
+                self._hinges[k] = (theta, phi)
+                self._ctrl[k, :, 0] = ax
+                self._ctrl[k, :, 1] = ay
+                np.clip(self._ctrl[k], -limit, limit, out=self._ctrl[k])
+        kp = self.twin.stiffness_vented + self.twin.stiffness_per_bar * np.maximum(mean, 0.0)
+        self._kp[:] = kp[:, None]
+        self._kp_bias[:] = -kp[:, None]
 
     # --- sensors ---------------------------------------------------------------
     def pose(self):
         """Return the hub's ground-truth (position (3,), rotation (3, 3)) in the world."""
-        return (self.data.xpos[self._hub].copy(),
-                self.data.xmat[self._hub].reshape(3, 3).copy())
+        return self._xpos.copy(), self._xmat.reshape(3, 3).copy()
 
     def imu(self):
         """Return acceleration (with gravity), angular velocity and quaternion, hub frame."""
@@ -159,7 +169,7 @@ class Twin:
 
     def upright(self):
         """Return cos of the angle between limb 1 (the body limb at start) and world up."""
-        return float(self.pose()[1][2] @ limb_axes()[0])
+        return float(self._xmat[6:9] @ _LIMB1_AXIS)
 
     def up_in_robot(self):
         """Return the world's up direction in the robot frame, as the IMU sees it at rest."""
@@ -173,8 +183,7 @@ class Twin:
 
     def yaw(self):
         """Return the heading of the robot's +X axis projected on the floor [rad]."""
-        R = self.pose()[1]
-        return math.atan2(R[1, 0], R[0, 0])
+        return math.atan2(self._xmat[3], self._xmat[0])
 
     # --- rendering ---------------------------------------------------------------
     def renderer(self, width, height):
