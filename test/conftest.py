@@ -16,6 +16,10 @@ DATA = ROOT / 'test' / 'data'
 #: Fixtures that put a test on DDS: a test that uses one must carry the ``ros`` marker.
 ROS_FIXTURES = frozenset({'ros_env', 'start_node', 'ros_node'})
 
+# MuJoCo picks its GL backend when first imported (test modules import it at collection):
+# headless EGL, as tetrabot_ros.sim.twin.import_mujoco sets it, for tests that render.
+os.environ.setdefault('MUJOCO_GL', 'egl')
+
 
 def pytest_configure(config):
     """Fail early where ROS is required (./run test) but rclpy does not import."""
