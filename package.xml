@@ -33,6 +33,7 @@
   <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
   <!-- One ROS_DOMAIN_ID per run (tests, demo, benchmarks): tetrabot_ros/domains.py. -->
   <exec_depend>domain_coordinator</exec_depend>
   <!-- Keys rosdistro lacks are in rosdep/tetrabot_ros.yaml (README, lab PC install). -->

@@ -35,7 +35,8 @@ ARGUMENTS = (
     ('driver', 'true', 'start pressure_driver'),
     ('backend', 'mock', 'pressure_driver backend: mock, nidaqmx, can or sim (+ the twin)'),
     ('markers', 'true', 'start robot_markers (RViz: config/tetrabot.rviz)'),
-    ('depth', 'false', 'start stereo_camera and stereo_depth'),
+    ('depth', 'false', 'start stereo_camera and stereo_depth (with the twin: stereo_depth on '
+                       "the twin's camera, no stereo_camera)"),
     ('console', 'false', 'start operator_console, the browser console (README)'),
     ('twin', 'false', 'start the twin node, the MuJoCo robot (backend:=sim starts it)'),
     ('teleop_config', 'teleop.yaml',
@@ -72,6 +73,9 @@ def _tetrabot_nodes(context):
             # Typed as `-p name:=value` types them (YAML): true, 300, virtual.
             params.append({name: yaml.safe_load(value) for name, value in given.items()
                            if value != ''})
+        backend = LaunchConfiguration('backend').perform(context)
+        if graph.overrides(executable, switches, backend):
+            params.append(graph.overrides(executable, switches, backend))
         extra = ({'respawn': True, 'respawn_delay': graph.RESPAWN[executable]}
                  if executable in graph.RESPAWN else {})
         nodes.append(Node(package=PACKAGE, executable=executable, name=executable,

@@ -9,7 +9,9 @@ from conftest import executable, wait_for
 import numpy as np
 import pytest
 from tetrabot_ros.hardware.mock import read_record
+from tetrabot_ros.model.gait import Mode
 from tetrabot_ros.model.pressure import PA_PER_BAR
+from tetrabot_ros.tools import domains
 from tetrabot_ros.tools.graph import processes
 
 pytest.importorskip('rclpy')
@@ -18,23 +20,94 @@ psutil = pytest.importorskip('psutil')
 linux = pytest.mark.skipif(not sys.platform.startswith('linux'), reason='reads /proc')
 
 
-def test_demo_runs_the_whole_graph_and_reports(ros_env, tmp_path):
-    out = tmp_path / 'demo'
-    res = subprocess.run([executable('tetrabot'), 'demo', '--out', str(out)], env=ros_env,
-                         capture_output=True, text=True, timeout=240)
+@pytest.fixture(scope='module')
+def twin_demo(tmp_path_factory):
+    """Run ``tetrabot demo`` as the README does (the twin, depth, video) once for the module."""
+    out = tmp_path_factory.mktemp('twin_demo') / 'demo'
+    with domains.reserved_domain() as domain:
+        res = subprocess.run([executable('tetrabot'), 'demo', '--out', str(out)],
+                             env=domains.loopback_env(domain), capture_output=True, text=True,
+                             timeout=240)
+    return res, out
+
+
+def test_demo_runs_the_whole_graph_and_reports(twin_demo):
+    res, out = twin_demo
     assert res.returncode == 0, res.stdout + res.stderr
+    assert 'on the sim backend' in res.stdout
     summary = (out / 'summary.txt').read_text()
     for mode in ('stop', 'forward', 'backward', 'turn_left', 'turn_right'):
         assert f'{mode} ' in summary.split('gait modes: ')[1].splitlines()[0], summary
     assert 'orientations: #0 (top 1, front 2) -> #' in summary          # the session's remap
     assert ', 0 refused, 0 write errors' in summary
-    assert 'last write [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5] bar ' \
-           '(closed cleanly)' in summary                                   # safe state at exit
     depth = [line for line in summary.splitlines() if line.startswith('depth frames')]
     assert depth and int(depth[0].split()[2].rstrip(',')) > 100
-    assert (out / 'demo.png').stat().st_size > 50000
     assert list((out / 'bag').glob('*.mcap')) and (out / 'bag' / 'metadata.yaml').is_file()
     assert 'mode forward' in res.stdout or 'mode turn' in res.stdout       # progress shown
+
+
+def test_the_twin_moved_the_robot_forward_while_the_session_commanded_it(twin_demo):
+    from tetrabot_ros.tools.graph.report import hub_path, load, mode_at, named
+
+    res, out = twin_demo
+    assert res.returncode == 0, res.stdout + res.stderr
+    topics = load(out / 'bag')
+    assert len(topics['twin/odom']) > 500, {t: len(m) for t, m in topics.items()}
+    t, xy, yaw = hub_path(topics['twin/odom'])
+    states = [(s, named(m)) for s, m in topics['gait/state']]
+    forward = mode_at(states, t) == list(Mode).index(Mode.FORWARD)
+    first = np.flatnonzero(forward)[0]
+    end = first + np.flatnonzero(~forward[first:])[0]      # the session's first forward
+    assert t[end] - t[first] > 5.0
+    step = xy[end] - xy[first]
+    heading = np.array([np.cos(yaw[first]), np.sin(yaw[first])])
+    assert step @ heading > 0.05, (step, t[end] - t[first])  # > 50 mm ahead of the robot
+    net = [line for line in (out / 'summary.txt').read_text().splitlines()
+           if line.startswith('twin: net dx ')]
+    assert net and ' mm travelled by the hub in ' in net[0]
+
+
+def test_the_twin_demo_writes_its_picture_and_video(twin_demo):
+    cv2 = pytest.importorskip('cv2')
+    res, out = twin_demo
+    assert res.returncode == 0, res.stdout + res.stderr
+    picture = cv2.imread(str(out / 'demo.png'))
+    assert picture is not None and picture.shape[1] > 2000    # three panels wide: the path
+    closing = [line for line in (out / 'summary.txt').read_text().splitlines()
+               if 's simulated, ' in line]
+    assert closing and closing[0].endswith(' frames'), closing
+    written = int(closing[0].split()[-2])
+    simulated = float(closing[0].split('twin: ')[1].split()[0])
+    assert written >= 0.9 * 15.0 * simulated > 100, closing  # 15 fps of simulated time
+    video = cv2.VideoCapture(str(out / 'demo.mp4'))
+    assert video.isOpened()
+    frames = []
+    while True:
+        ok, frame = video.read()
+        if not ok:
+            break
+        frames.append(frame)
+    video.release()
+    assert len(frames) == written                            # closed: every frame plays
+    assert frames[-1].shape == (480, 640, 3)
+    assert np.abs(frames[-1].astype(int) - frames[0]).mean() > 1.0   # the scene changed
+
+
+def test_the_twin_demo_stops_the_graph_safe(twin_demo):
+    res, out = twin_demo
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert not graph_of(out)
+    last = [line for line in (out / 'summary.txt').read_text().splitlines()
+            if 's simulated, ' in line]
+    assert last and 'last setpoints [0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, 0.5, ' \
+        '0.5] bar' in last[0], last                        # the driver's safe state, in the twin
+    assert 'wrote the safe state' in (out / 'logs' / 'pressure_driver.log').read_text()
+    log = (out / 'logs' / 'twin.log').read_text()
+    assert 'Traceback' not in log, log
+    try:
+        import tf2_msgs  # noqa: F401
+    except ImportError:     # the venv: no /tf, said once at start
+        assert log.count('/tf is off: tf2_msgs is not installed') == 1, log
 
 
 def graph_of(out, but=()):
@@ -58,13 +131,13 @@ def driving(out):
 
 @pytest.fixture
 def demo(tmp_path):
-    """Start ``tetrabot demo --no-depth`` until the graph drives the mock; reap it at teardown."""
+    """Start ``tetrabot demo --no-depth --backend mock`` until it drives; reap it at teardown."""
     out = tmp_path / 'demo'
     started = []
 
     def _start(env):
         argv = [executable('tetrabot'), 'demo', '--out', str(out), '--no-depth',
-                '--seconds', '60']
+                '--backend', 'mock', '--seconds', '60']
         proc = processes.start(argv, log=tmp_path / 'demo.log', env=env)
         started.append(proc)
         assert wait_for(lambda: proc.poll() is not None or (

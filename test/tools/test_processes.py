@@ -111,6 +111,18 @@ def test_a_signal_while_stopping_is_held_until_every_child_is_stopped(tmp_path):
     assert child.returncode == 3      # it finished its stop: neither interrupted nor killed
 
 
+def test_a_signal_while_holding_waits_for_check():
+    reached = []
+    with pytest.raises(Interrupted) as caught:
+        with Children() as children:
+            with children.holding():
+                signal.raise_signal(signal.SIGTERM)
+                reached.append('after the signal')     # not interrupted here
+                children.check()
+                reached.append('after check')
+    assert reached == ['after the signal'] and caught.value.signum == signal.SIGTERM
+
+
 @linux
 def test_a_child_gets_the_parent_death_signal_when_its_parent_is_killed(tmp_path):
     argv, out = reporter(tmp_path, 'orphan')

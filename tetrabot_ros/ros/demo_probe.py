@@ -3,7 +3,10 @@ The demo's probe: a node that starts the joystick once the graph listens, shows 
 
 It runs in a context of its own (:func:`tetrabot_ros.ros.session.session`), without
 rclpy's signal handlers: SIGINT and the others are the demo's
-(:class:`tetrabot_ros.tools.graph.processes.Children`).
+(:class:`tetrabot_ros.tools.graph.processes.Children`). They are held while rclpy
+runs and raised between two spins, before the check for a dead child: raised inside
+rclpy (while it builds a message it took) a stop would come out as a RuntimeError,
+and a child stopped by the same signal would read as one that died.
 """
 
 import sys
@@ -18,26 +21,31 @@ def watch(children, seconds, namespace, depth, start_joystick):
 
     ``children``: the demo's :class:`~tetrabot_ros.tools.graph.processes.Children`;
     their ``procs`` are watched for an early death.
-    Return 1 if a process died.
+    Return 1 if a process died; raise :class:`~tetrabot_ros.tools.graph.processes.Interrupted`
+    if a stop signal came.
     """
-    with session('demo_progress', namespace=namespace, own_context=True) as (node, executor):
-        return progress(node, executor, children, seconds, namespace, depth, start_joystick)
+    with children.holding():
+        with session('demo_progress', namespace=namespace, own_context=True) as (node, executor):
+            status = progress(node, executor, children, seconds, namespace, depth,
+                              start_joystick)
+    children.check()
+    return status
 
 
 def progress(node, executor, children, seconds, namespace, depth, start_joystick):
     """
     Wait for the graph, start the joystick, show progress; return 1 if a process died.
 
-    The session starts once the mapper subscribes ``joy``, the gait generator runs and
-    the recorder records (the session opens with 2 s of stop, time enough for the
-    recorder to find ``joy``).
+    The joystick starts once the mapper subscribes ``joy``, the gait generator runs and
+    the recorder records; its session plays from its first row once the mapper, the
+    recorder and this probe receive ``joy``, and ``seconds`` count from then.
     """
     from rclpy.qos import qos_profile_sensor_data
-    from sensor_msgs.msg import JointState, Range
+    from sensor_msgs.msg import JointState, Joy, Range
 
     from ..model.gait import Mode
 
-    seen = {'mode': None, 'orientation': None, 'depth': 0}
+    seen = {'mode': None, 'orientation': None, 'depth': 0, 'joy': None}
 
     def on_state(msg):
         values = dict(zip(msg.name, msg.position))
@@ -45,6 +53,8 @@ def progress(node, executor, children, seconds, namespace, depth, start_joystick
         seen['orientation'] = int(values.get('orientation', 0))
 
     node.create_subscription(JointState, 'gait/state', on_state, 10)
+    node.create_subscription(Joy, 'joy', lambda _: seen.__setitem__(
+        'joy', seen['joy'] or time.monotonic()), 10)
     node.create_subscription(Range, 'obstacle_range',
                              lambda _: seen.__setitem__('depth', seen['depth'] + 1),
                              qos_profile_sensor_data)
@@ -53,13 +63,23 @@ def progress(node, executor, children, seconds, namespace, depth, start_joystick
             node.count_subscribers(f'/{namespace}/joy') >= 1 and seen['mode'] is not None
             and node.count_subscribers(f'/{namespace}/gait/state') >= 2):
         executor.spin_once(timeout_sec=0.1)
+        children.check()
     start_joystick()
-    start = time.monotonic()
+    # the session plays once its subscribers listen (daq_joystick start_after_subscribers,
+    # this probe one of them): the demo's time counts from its first row
+    deadline = time.monotonic() + 30.0
+    while seen['joy'] is None and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+        children.check()
+        if any(p.poll() is not None for _, p in children.procs):
+            break
+    start = seen['joy'] or time.monotonic()
     tty = sys.stdout.isatty()
     shown = -1.0
     status = 0
     while (elapsed := time.monotonic() - start) < seconds:
         executor.spin_once(timeout_sec=0.1)
+        children.check()
         dead = [name for name, p in children.procs if p.poll() is not None]
         if dead:
             print(f'\n{", ".join(dead)} stopped early; see its log', file=sys.stderr)

@@ -1,22 +1,30 @@
 """
-``tetrabot demo``: run the whole teleop graph on the mock backend.
+``tetrabot demo``: run the teleop graph on the twin or the mock backend.
 
 The nodes of launch/teleop.launch.py (the same config files) plus daq_joystick
 playing a joystick session (default: the bundled one) and, unless --no-depth, the
-depth pipeline on a rendered stereo clip; everything is recorded, then summarised
-and drawn from the bag. Ctrl-C stops it in order and summarises what was recorded.
+depth pipeline on a rendered stereo clip. On the sim backend (default) the twin node
+is the driver's hardware: the robot moves, and the twin renders demo.mp4; --backend
+mock has no physics. Everything is recorded, then summarised and drawn from the bag
+(with the robot's path from above on the twin). Ctrl-C stops it in order and
+summarises what was recorded.
 """
 
 
 def add_arguments(p):
     """Add the options of ``demo``."""
-    from ..graph.demo import SESSION
+    from ..graph.demo import BACKENDS, DEMO_VIDEO_FPS, SESSION
 
     p.add_argument('--out', default='tetrabot_demo', help='output folder (default %(default)s)')
     p.add_argument('--seconds', type=float, help='how long to run (default: the session)')
     p.add_argument('--session', default=str(SESSION),
                    help='joystick session CSV (t,vx,vy,switch; default: the bundled one)')
     p.add_argument('--no-depth', action='store_true', help='leave out the depth pipeline')
+    p.add_argument('--backend', choices=BACKENDS, default=BACKENDS[0],
+                   help="the driver's backend: sim (the twin node; default) or mock")
+    p.add_argument('--video-fps', type=float, default=DEMO_VIDEO_FPS,
+                   help="frames per simulated second of the twin's demo.mp4; 0: no video "
+                        '(default %(default)s: each frame costs a render on the CPU)')
 
 
 def run(args):

@@ -27,6 +27,17 @@ def add_arguments(p):
     p.add_argument('--json', action='store_true', help='print the numbers as one JSON object')
     p.add_argument('--video', metavar='MP4', help='write a video of the run (OpenCV)')
     p.add_argument('--path', metavar='PNG', help='write the hub path seen from above')
+    p.add_argument('--topple', choices=('remap', 'self-correct'),
+                   help='the topple story on a ledge --scene: crawl off at --rho, then remap '
+                        'from the IMU and go forward, or self-correct (README)')
+    p.add_argument('--away', action='store_true',
+                   help='with --topple remap: set the front limb facing +X, away from the ledge')
+    from ...model.params import PRESSURE_MAPS
+    p.add_argument('--pressure-map', choices=PRESSURE_MAPS,
+                   help="pressure map (default: the config's, common_mode; README, \"The model\")")
+    p.add_argument('--sweep', metavar='PNG',
+                   help='run forward, backward, turn_left and turn_right at rho 0.02 ... 0.12 m '
+                        '(both pressure maps unless --pressure-map) and plot speed vs rho')
 
 
 def _setup(args):
@@ -38,6 +49,8 @@ def _setup(args):
     params = load_params(args.config)
     if args.tau is not None:
         params = params.replace(gait_period_ticks=args.tau)
+    if args.pressure_map is not None:
+        params = params.replace(pressure_map=args.pressure_map)
     rho_left = args.rho if args.rho_left is None else args.rho_left
     rho_right = args.rho if args.rho_right is None else args.rho_right
     for name, value in (('rho-left', rho_left), ('rho-right', rho_right)):
@@ -48,37 +61,6 @@ def _setup(args):
     twin = TwinParams() if args.friction is None else TwinParams(friction=args.friction)
     scene = load_scene(args.scene) if args.scene else None
     return params, twin, scene, GaitCommand(Mode(args.mode), rho_left, rho_right)
-
-
-class VideoWriter:
-    """Frames of a twin run into an MP4 file, a camera following the hub."""
-
-    def __init__(self, twin, path, every, width=640, height=480):
-        """Open ``path`` for a frame every ``every`` ticks."""
-        import cv2
-
-        self._cv2 = cv2
-        self.every = every
-        fps = 1.0 / (every * twin.params.tick)
-        self.renderer = twin.renderer(width, height)
-        self.camera = twin._mj.MjvCamera()
-        self.camera.distance, self.camera.elevation, self.camera.azimuth = 1.2, -30.0, 135.0
-        self.writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*'mp4v'), fps,
-                                      (width, height))
-        if not self.writer.isOpened():
-            raise OSError(f'cannot write video {path} (OpenCV found no MP4 encoder)')
-
-    def __call__(self, twin, k):
-        """Render a frame on every ``every``-th tick."""
-        if k % self.every:
-            return
-        self.camera.lookat[:] = twin.pose()[0]
-        self.renderer.update_scene(twin.data, camera=self.camera)
-        self.writer.write(self._cv2.cvtColor(self.renderer.render(), self._cv2.COLOR_RGB2BGR))
-
-    def close(self):
-        """Finish the file."""
-        self.writer.release()
 
 
 def plot_path(runs, path, title=''):
@@ -107,13 +89,18 @@ def run(args):
     """Run the gait in the twin and report."""
     from ...sim.drive import run_gait, summary
     from ...sim.twin import Twin
+    from ...sim.video import VideoWriter
 
     params, twin_params, scene, command = _setup(args)
+    if args.topple:
+        return _topple(args, params, twin_params, scene)
+    if args.sweep:
+        return _sweep(args, params, twin_params, scene)
     twin = Twin(params, twin_params, scene)
     video = None
     try:
         if args.video:
-            video = VideoWriter(twin, args.video, max(1, round(1.0 / (30.0 * params.tick))))
+            video = VideoWriter(twin, args.video, fps=30.0)
         result = run_gait(twin, command, args.seconds, on_tick=video)
     finally:
         if video is not None:
@@ -129,4 +116,98 @@ def run(args):
     else:
         for name in FIELDS:
             print(f'{name:16s} {numbers[name]:.6g}')
+    return 0
+
+
+def _topple(args, params, twin_params, scene):
+    """Run the topple story (``--topple``) through the gait generator's core and report."""
+    from ..topple import default_config, run_self_correction, run_topple
+    from ...sim.twin import Twin
+    from ...sim.video import VideoWriter
+
+    if scene is None:
+        raise ValueError('--topple needs a --scene with a ledge, e.g. config/scenes/ledge.yaml')
+    config = default_config()
+    twin = Twin(params, twin_params, scene)
+    video = None
+    try:
+        if args.video:
+            video = VideoWriter(twin, args.video, fps=30.0)
+        if args.topple == 'remap':
+            story = run_topple(twin, config, args.rho, toward=(1.0, 0.0) if args.away else None,
+                               on_tick=video)
+        else:
+            story = run_self_correction(twin, config, args.rho, on_tick=video)
+    finally:
+        if video is not None:
+            video.close()
+        twin.close()
+    numbers = story.numbers()
+    if args.json:
+        print(json.dumps(numbers))
+    else:
+        for message in story.messages:
+            print(f'# {message}')
+        for name, value in numbers.items():
+            print(f'{name:16s} {value:.6g}' if isinstance(value, float) else
+                  f'{name:16s} {value}')
+    return 0
+
+
+#: The radii of ``--sweep`` [m] and its modes: (mode, summary key, axis scale, axis label).
+SWEEP_RHOS = (0.02, 0.04, 0.06, 0.08, 0.10, 0.12)
+SWEEP_MODES = (('forward', 'dx_m', 1e3, 'mean dx/dt [mm/s]'),
+               ('backward', 'dx_m', 1e3, 'mean dx/dt [mm/s]'),
+               ('turn_left', 'yaw_rad', 1.0, 'mean yaw rate [rad/s]'),
+               ('turn_right', 'yaw_rad', 1.0, 'mean yaw rate [rad/s]'))
+
+
+def _sweep(args, params, twin_params, scene):
+    """Run every mode over SWEEP_RHOS (``--sweep``), print the rates and plot them."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    from ...model.gait import GaitCommand, Mode
+    from ...model.params import PRESSURE_MAPS
+    from ...sim.drive import run_gait, summary
+    from ...sim.twin import Twin
+
+    maps = (args.pressure_map,) if args.pressure_map else PRESSURE_MAPS
+    rates = {}
+    for pressure_map in maps:
+        for mode, key, scale, _ in SWEEP_MODES:
+            for rho in SWEEP_RHOS:
+                twin = Twin(params.replace(pressure_map=pressure_map), twin_params, scene)
+                try:
+                    numbers = summary(run_gait(twin, GaitCommand(Mode(mode), rho, rho),
+                                               args.seconds))
+                finally:
+                    twin.close()
+                rates[pressure_map, mode, rho] = scale * numbers[key] / numbers['seconds']
+                if not args.json:
+                    print(f'{pressure_map:12s} {mode:10s} rho {rho:.2f} m  '
+                          f'{rates[pressure_map, mode, rho]:+9.3f} '
+                          f'{"mm/s" if scale > 1 else "rad/s"}  saturated '
+                          f'{numbers["saturated_ticks"]}', flush=True)
+    fig, axes = plt.subplots(1, 2, figsize=(8, 3.2))
+    for (mode, _, scale, label), color in zip(SWEEP_MODES, ('C0', 'C1', 'C0', 'C1')):
+        ax = axes[0 if scale > 1 else 1]
+        for pressure_map, style in zip(maps, ('o-', 's--')):
+            ax.plot(SWEEP_RHOS, [rates[pressure_map, mode, r] for r in SWEEP_RHOS], style,
+                    color=color, label=f'{mode} ({pressure_map})',
+                    alpha=1.0 if style == 'o-' else 0.6)
+        ax.axhline(0.0, color='k', linewidth=0.5)
+        ax.set_xlabel('rho [m]')
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc='best', fontsize=7)
+    fig.suptitle(f'twin, tau = {params.gait_period_ticks:g}, {args.seconds:g} s after 1 s '
+                 'settle (incl. ramp)', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(args.sweep, dpi=100)
+    plt.close(fig)
+    if args.json:
+        print(json.dumps([{'pressure_map': m, 'mode': mode, 'rho_m': r, 'rate': v}
+                          for (m, mode, r), v in rates.items()]))
     return 0

@@ -42,10 +42,37 @@ DAQ_MAPPER_CONFIG = 'daq_console.yaml'
 
 
 def enabled(switches=None, backend=None):
-    """Return the executables that run with ``switches`` (missing ones take SWITCHES)."""
+    """
+    Return the executables that run with ``switches`` (missing ones take SWITCHES).
+
+    Where the twin runs it is the stereo camera (its ``camera_fps``): ``depth`` then
+    starts stereo_depth on the twin's frames, and no stereo_camera.
+    """
+    on = _switched(switches, backend)
+    return [exe for exe, _, switch in NODES if (switch is None or on[switch]) and
+            not (exe == 'stereo_camera' and on['twin'])]
+
+
+def _switched(switches, backend):
+    """Return every switch: ``switches``, SWITCHES for the missing, the twin on its backend."""
     on = dict(SWITCHES, **(switches or {}))
     on['twin'] = on['twin'] or (on['driver'] and backend == TWIN_BACKEND)
-    return [exe for exe, _, switch in NODES if switch is None or on[switch]]
+    return on
+
+
+def overrides(executable, switches=None, backend=None):
+    """
+    Return the parameters the graph sets on ``executable``.
+
+    The twin renders its camera for depth only; with the twin, robot_markers draws the
+    robot at the twin's ground-truth pose (``twin/odom``).
+    """
+    on = _switched(switches, backend)
+    if executable == 'twin' and not on['depth']:
+        return {'camera_fps': 0.0}
+    if executable == 'robot_markers' and on['twin']:
+        return {'odom_topic': 'twin/odom'}
+    return {}
 
 
 def params_files(executable, config_dir, teleop_config='teleop.yaml', daq_joystick=False):

@@ -123,10 +123,11 @@ class Children:
     The children started in a ``with`` block; all of them are stopped when it ends.
 
     Inside the block the first SIGINT, SIGTERM or SIGHUP raises :class:`Interrupted`
-    in the main thread (``signum`` tells which). While children start or stop, a
-    signal is held and raised afterwards: when the block ends, or at the next
-    :meth:`start`. Later signals are ignored: the stop is already under way, and it
-    has its deadline. The previous handlers come back when the block ends.
+    in the main thread (``signum`` tells which). While children start or stop, or
+    inside :meth:`holding`, a signal is held and raised afterwards: at :meth:`check`,
+    when the block ends, or at the next :meth:`start`. Later signals are ignored: the
+    stop is already under way, and it has its deadline. The previous handlers come
+    back when the block ends.
     """
 
     def __init__(self, timeout=10.0):
@@ -166,8 +167,18 @@ class Children:
             self._raised = True
             raise Interrupted(self.signum)
 
+    def check(self):
+        """Raise :class:`Interrupted` if a stop signal came (a held one too)."""
+        self._raise_held()
+
     @contextlib.contextmanager
-    def _hold(self):
+    def holding(self):
+        """
+        Hold stop signals in the ``with`` block: they are raised at :meth:`check` or after.
+
+        For code that must not be interrupted anywhere, such as rclpy's: an exception
+        raised while it builds a message comes out as a RuntimeError instead.
+        """
         outer, self._holding = self._holding, True
         try:
             yield
@@ -177,7 +188,7 @@ class Children:
     def start(self, name, argv, log=None, env=None):
         """Start ``argv`` (see :func:`start`) as the child ``name``; return its Popen."""
         self._raise_held()
-        with self._hold():
+        with self.holding():
             proc = start(argv, log, env)
             self.procs.append((name, proc))
         self._raise_held()
@@ -185,7 +196,7 @@ class Children:
 
     def stop(self, *names, timeout=None):
         """Stop the children ``names`` (default: all) together; see :func:`stop_processes`."""
-        with self._hold():
+        with self.holding():
             stop_processes([p for n, p in self.procs if not names or n in names],
                            self.timeout if timeout is None else timeout)
 

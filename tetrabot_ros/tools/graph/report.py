@@ -31,6 +31,36 @@ def named(msg):
     return dict(zip(msg.name, msg.position))
 
 
+def hub_path(odometry):
+    """
+    Return (t, xy (n, 2), yaw (n,)) of ``twin/odom`` items in the start frame.
+
+    The start frame is the first message's pose: origin at the hub, +x its heading on
+    the floor (the twin's ``tetrabot twin`` numbers use the same frame); yaw unwrapped.
+    """
+    from ...sim.twin import quat_to_matrix
+
+    t = np.array([s for s, _ in odometry])
+    pos = np.array([(m.pose.pose.position.x, m.pose.pose.position.y) for _, m in odometry])
+    rot = [quat_to_matrix((q.w, q.x, q.y, q.z))
+           for q in (m.pose.pose.orientation for _, m in odometry)]
+    heading = np.unwrap([np.arctan2(r[1, 0], r[0, 0]) for r in rot])
+    c, s = np.cos(heading[0]), np.sin(heading[0])
+    d = pos - pos[0]
+    xy = np.column_stack((c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1]))
+    return t, xy, heading - heading[0]
+
+
+def mode_at(states, t):
+    """Return the gait mode index in force at each time of ``t`` (stop before the first)."""
+    if not states:
+        return np.zeros(len(t), dtype=int)
+    times = np.array([s for s, _ in states])
+    modes = np.array([int(v['mode']) for _, v in states])
+    k = np.searchsorted(times, t, side='right') - 1
+    return np.where(k >= 0, modes[np.maximum(k, 0)], 0)
+
+
 def report(bag, record_path=None, picture=None):
     """Return the summary text of ``bag``; draw ``picture`` (PNG) if given."""
     topics = load(bag)
@@ -79,14 +109,28 @@ def report(bag, record_path=None, picture=None):
         finite = [r for r in ranges if np.isfinite(r)]
         near = f'median obstacle range {np.median(finite):.3f} m' if finite else 'no obstacle'
         lines.append(f'depth frames {len(ranges)}, {near}')
+    odometry = topics.get('twin/odom', [])
+    path = hub_path(odometry) if len(odometry) > 1 else None
+    if path is not None:
+        t, xy, yaw = path
+        dx, dy = xy[-1]
+        travelled = np.hypot(*np.diff(xy, axis=0).T).sum()
+        lines.append(f'twin: net dx {dx * 1e3:+.0f} mm, dy {dy * 1e3:+.0f} mm, yaw '
+                     f'{np.degrees(yaw[-1]):+.1f} deg (start frame), {travelled * 1e3:.0f} mm '
+                     f'travelled by the hub in {t[-1] - t[0]:.1f} s')
     if picture is not None:
-        draw(topics, states, cmd, meas, picture)
+        draw(topics, states, cmd, meas, picture, path)
         lines.append(f'picture {picture}')
     return '\n'.join(lines)
 
 
-def draw(topics, states, cmd, meas, path):
-    """Draw modes over time, commanded vs measured pressures, tip paths and the shape."""
+def draw(topics, states, cmd, meas, picture, path=None):
+    """
+    Draw modes over time, commanded vs measured pressures, tip paths and the shape.
+
+    With ``path`` (:func:`hub_path`, the twin's odometry) a fifth panel: the hub's
+    path from above, coloured by gait mode.
+    """
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -96,8 +140,9 @@ def draw(topics, states, cmd, meas, path):
     from ...model.params import load_params
 
     L = load_params().limb_length
-    fig = plt.figure(figsize=(16, 9))
-    ax = fig.add_subplot(2, 2, 1)
+    cols = 2 if path is None else 3
+    fig = plt.figure(figsize=(8 * cols, 9))
+    ax = fig.add_subplot(2, cols, 1)
     if states:
         t = [s for s, _ in states]
         ax.step(t, [v['mode'] for _, v in states], where='post', color='C0')
@@ -107,7 +152,7 @@ def draw(topics, states, cmd, meas, path):
         twin.set_ylabel('orientation index (of 12)', color='C1')
         twin.set_ylim(-0.5, 11.5)
     ax.set(xlabel='t [s]', title='gait mode (blue) and orientation (orange)')
-    ax = fig.add_subplot(2, 2, 2)
+    ax = fig.add_subplot(2, cols, 2)
     t_cmd = [t for t, _ in topics.get('pressure/command', [])]
     t_meas = [t for t, _ in topics.get('pressure/measured', [])]
     for c in (6, 9):   # muscle 1 of limbs 3 and 4
@@ -118,7 +163,7 @@ def draw(topics, states, cmd, meas, path):
                     label=f'L{c // 3 + 1}M1 measured')
     ax.set(xlabel='t [s]', ylabel='bar', title='commanded vs measured pressure')
     ax.legend(fontsize='small', loc='upper right')
-    ax = fig.add_subplot(2, 2, 3)
+    ax = fig.add_subplot(2, cols, cols + 1)
     limbs = topics.get('limb_states', [])
     orient_at = [(t, int(v['orientation'])) for t, v in states]
     tips, k = [], 0
@@ -139,7 +184,7 @@ def draw(topics, states, cmd, meas, path):
         ax.legend(fontsize='small', title='role')
     ax.set(xlabel='x [mm] (forward)', ylabel='y [mm] (left)',
            title='tips seen from above, by role (whichever limb plays it)')
-    ax = fig.add_subplot(2, 2, 4, projection='3d')
+    ax = fig.add_subplot(2, cols, cols + 2, projection='3d')
     if limbs:
         values = named(limbs[len(limbs) // 4][1])
         lines = robot_centrelines([values[f'limb{j}_theta'] for j in (1, 2, 3, 4)],
@@ -149,6 +194,28 @@ def draw(topics, states, cmd, meas, path):
         ax.set_box_aspect((1, 1, 1))
     ax.set(xlabel='x [mm]', ylabel='y [mm]', zlabel='z [mm]',
            title='shape at a quarter of the run (robot frame)')
+    if path is not None:
+        draw_path(fig.add_subplot(1, cols, cols), states, *path)
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    fig.savefig(picture, dpi=90)
     plt.close(fig)
+
+
+def draw_path(ax, states, t, xy, yaw):
+    """Draw the hub's path from above in the start frame, each stretch in its mode's colour."""
+    modes = mode_at(states, t)
+    mm = xy * 1e3
+    cuts = np.flatnonzero(np.diff(modes)) + 1
+    for a, b in zip(np.r_[0, cuts], np.r_[cuts, len(t)]):
+        mode = list(Mode)[modes[a]]
+        ax.plot(mm[a:min(b + 1, len(t)), 0], mm[a:min(b + 1, len(t)), 1],
+                color=f'C{list(Mode).index(mode)}', lw=1.5,
+                label=mode.value if mode.value not in ax.get_legend_handles_labels()[1]
+                else None)
+    ax.plot(*mm[0], 'k+', markersize=12, label='start')
+    ax.plot(*mm[-1], 'ko', label=f'end (yaw {np.degrees(yaw[-1]):+.0f} deg)')
+    ax.set_aspect('equal', adjustable='datalim')
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize='small', title='gait mode')
+    ax.set(xlabel='x [mm] (start heading)', ylabel='y [mm] (left)',
+           title="twin: the hub's path from above (twin/odom), start frame")
