@@ -3,9 +3,10 @@ Make the regression bags in test/data from a run of ``tetrabot demo --no-depth``
 
 Usage: .venv/bin/python test/data/make_regression_bags.py [--demo DIR] [--out test/data]
 
-Runs the demo (the teleop graph on the mock backend, daq_joystick playing the bundled
-session: every gait and a topple remap, recorded with ``tetrabot record``) unless
-``--demo`` names the output folder of an earlier run, then writes, with our BagWriter:
+Runs the demo (the teleop graph on the mock backend: ``--backend mock`` where the demo
+has the option; daq_joystick playing the bundled session: every gait and a topple
+remap, recorded with ``tetrabot record``) unless ``--demo`` names the output folder of
+an earlier run, then writes, with our BagWriter:
 
 * ``demo_joy``: the recorded ``joy`` inputs (CDR as received, log times kept);
 * ``demo_live``: the graph's recorded outputs (gait/command, gait/state,
@@ -44,6 +45,26 @@ def copy_topics(source, target, wanted):
         raise SystemExit(f'{source}: {reader.problems}')
 
 
+def check_joy_recorded_from_start(bag, joy, command):
+    """
+    Refuse a run whose recorder missed the session's first joy messages.
+
+    The recorder subscribes ``joy`` once it has discovered the joystick's publisher; a
+    late discovery (seen here: up to 3 s, the DDS participant announcement period) loses
+    the opening stop, and the bags would not hold the session's start. The mapper's first
+    ``gait/command`` answers the first joy, so a recorded joy must come before it.
+    """
+    first = {}
+    for message in open_bag(bag).messages(topics=[joy, command]):
+        first.setdefault(message.topic, message.log_time_ns)
+        if len(first) == 2:
+            break
+    if first.get(joy, 0) > first.get(command, 0):
+        late = (first[joy] - first[command]) / 1e9
+        raise SystemExit(f'{bag}: the recorder subscribed {joy} {late:.2f} s after the mapper '
+                         'answered it, so the session start is not recorded; run again')
+
+
 def main(argv=None):
     """Make the bags; return the exit status."""
     parser = argparse.ArgumentParser(description=__doc__.strip().splitlines()[0])
@@ -55,11 +76,15 @@ def main(argv=None):
         demo = Path(args.demo) if args.demo else Path(tmp) / 'demo'
         if not args.demo:
             tetrabot = Path(sys.executable).parent / 'tetrabot'
-            subprocess.run([str(tetrabot), 'demo', '--no-depth', '--out', str(demo)],
+            usage = subprocess.run([str(tetrabot), 'demo', '--help'], check=True,
+                                   capture_output=True, text=True).stdout
+            backend = ['--backend', 'mock'] if '--backend' in usage else []
+            subprocess.run([str(tetrabot), 'demo', '--no-depth', *backend, '--out', str(demo)],
                            check=True)
         recorded = demo / 'bag'
         joy = offline.joy_topic(recorded)
         namespace = joy.rpartition('/')[0]
+        check_joy_recorded_from_start(recorded, joy, f'{namespace}/gait/command')
         for name in ('demo_joy', 'demo_live', 'demo_expected'):
             shutil.rmtree(out / name, ignore_errors=True)
         copy_topics(recorded, out / 'demo_joy', [joy])

@@ -28,6 +28,25 @@ def test_joy_from_a_sample_file(start_node, ros_node, tmp_path):
 
 
 @pytest.mark.slow
+def test_a_session_waits_for_its_subscribers_and_plays_from_its_first_row(
+        start_node, ros_node, tmp_path):
+    """The demo's session lost its first seconds while a new participant was discovered."""
+    path = tmp_path / 'joy.csv'
+    path.write_text('t,vx,vy,switch\n0.0,3.0,3.0,0\n1.0,4.0,3.0,0\n60.0,4.0,3.0,0\n')
+    proc = start_node('daq_joystick', '-p', 'source:=mock', '-p', f'mock.file:={path}',
+                      '-p', 'start_after_subscribers:=2', '-p', 'rate_hz:=20.0')
+    first, second = [], []
+    ros_node.create_subscription(Joy, 'joy', first.append, 10)
+    assert ros_node.spin_until(lambda: 'on joy' in proc.output(), timeout=20), proc.output()
+    # one subscriber of two: past the session's first row's end, nothing has come
+    assert not ros_node.spin_until(lambda: first, timeout=2.0), proc.output()
+    ros_node.create_subscription(Joy, 'joy', second.append, 10)
+    assert ros_node.spin_until(lambda: len(second) >= 3, timeout=20), proc.output()
+    assert list(first[0].axes) == [0.0, 0.0]        # the first row: the session's start
+    assert ros_node.spin_until(lambda: list(second[-1].axes) == [0.5, 0.0], timeout=20)
+
+
+@pytest.mark.slow
 def test_pattern_source(start_node, ros_node):
     proc = start_node('daq_joystick', '--params-file', str(CONFIG / 'daq_joystick.yaml'),
                       '-p', 'mock.pattern:=forward')

@@ -300,3 +300,26 @@ def test_live_nodes_replayed_match_offline(start_node, ros_env, ros_node, tmp_pa
     driver = offline.node_parameters(graph.params_files('pressure_driver', CONFIG),
                                      'pressure_driver')
     assert last == [driver['safe_pressure_bar'] * PA_PER_BAR] * 12
+
+
+def _without_ticks(outputs, drop):
+    """Return ``outputs`` without the ticks in ``drop`` (a recorder that fell behind)."""
+    keep = np.setdiff1d(np.arange(len(outputs.ticks_ns)), drop)
+    return dataclasses.replace(outputs, ticks_ns=outputs.ticks_ns[keep],
+                               pressure_pa=outputs.pressure_pa[keep],
+                               limbs=outputs.limbs[keep], state=outputs.state[keep])
+
+
+def test_the_step_limit_holds_per_tick_where_the_recording_lacks_ticks(expected, config):
+    """Ticks a loaded recorder drops mid-ramp read as one big step (once: 1.1 bar, live)."""
+    steps = np.abs(np.diff(expected.pressure_pa, axis=0)).max(axis=1) / PA_PER_BAR
+    k = int(np.argmax(steps > 0.8 * config.model.max_step_bar))   # inside a fast ramp
+    gap = _without_ticks(expected, np.arange(k, k + 11))
+    assert np.abs(np.diff(gap.pressure_pa, axis=0)).max() / PA_PER_BAR > \
+        config.model.max_step_bar                           # one step across the gap ...
+    assert not [p for p in offline.compare_live(gap, expected, config.model)
+                if 'pressure step' in p]                    # ... of 12 ticks: within the limit
+    jump = dataclasses.replace(expected, pressure_pa=expected.pressure_pa.copy())
+    jump.pressure_pa[k + 1:] += 0.5 * PA_PER_BAR            # a real jump in one tick
+    assert [p for p in offline.compare_live(jump, expected, config.model)
+            if 'pressure step' in p]

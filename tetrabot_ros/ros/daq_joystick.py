@@ -8,8 +8,10 @@ beyond centre_v +- span_v (a broken wire, a short) is refused: nothing is
 published for it (joystick_mapper's joy_timeout then stops the robot) and a
 warning is logged at most once a second. /diagnostics (diagnostic_msgs) carries
 one status per trimpot: ERROR with the raw voltage while refused, OK again once
-samples are valid. source: nidaqmx reads the card (PCI-6221 Dev1/ai0:1 and a
-digital line); mock plays mock.pattern or mock.file (CSV t,vx,vy,switch).
+samples are valid. With start_after_subscribers N, nothing is published until joy has
+N subscribers; the source's clock (a mock session's time) starts then. source: nidaqmx
+reads the card (PCI-6221 Dev1/ai0:1 and a digital line); mock plays mock.pattern or
+mock.file (CSV t,vx,vy,switch).
 Parameters: config/daq_joystick.yaml.
 
 usage: daq_joystick [--ros-args --params-file config/daq_joystick.yaml -p source:=mock]
@@ -58,7 +60,8 @@ class DaqJoystickNode(Node):
         self.refusal = [''] * len(AXES)          # why the last voltage was refused, or ''
         self.refused = [0] * len(AXES)           # refused samples per trimpot
         self._reported = ([0] * len(AXES), 0)
-        self.t0 = time.monotonic()
+        self.wait_subscribers = p['start_after_subscribers']
+        self.t0 = None if self.wait_subscribers else time.monotonic()
         self.pub = self.create_publisher(Joy, 'joy', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
         self.create_timer(1.0 / p['rate_hz'], self._on_tick)
@@ -66,6 +69,11 @@ class DaqJoystickNode(Node):
         self.get_logger().info(f'joystick source {kind}, {p["rate_hz"]} Hz on joy')
 
     def _on_tick(self):
+        if self.t0 is None:        # start_after_subscribers: the source's clock starts now
+            if self.pub.get_subscription_count() < self.wait_subscribers:
+                return
+            self.t0 = time.monotonic()
+            self.get_logger().info(f'{self.wait_subscribers} subscriber(s) on joy: started')
         try:
             sample = self.source.sample(time.monotonic() - self.t0)
         except BackendError as err:

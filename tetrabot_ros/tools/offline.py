@@ -531,6 +531,19 @@ def check_pairing(outputs, params, tol_pa=1e-3):
             '(lost messages?)'] if bad else []
 
 
+def _largest_step_per_tick(outputs, tick):
+    """
+    Return the largest pressure change [Pa] per gait tick between recorded commands.
+
+    The limit holds per tick: where the recording lacks ticks (a recorder that fell
+    behind drops messages), the change is spread over the ticks between the two stamps.
+    """
+    if len(outputs.pressure_pa) < 2:
+        return 0.0
+    ticks = np.maximum(1.0, np.round(np.diff(outputs.ticks_ns) / (tick * 1e9)))
+    return float((np.abs(np.diff(outputs.pressure_pa, axis=0)).max(axis=1) / ticks).max())
+
+
 def compare_live(live, expected, params, duration_tol=0.25, ramp_tol=0.05,
                  pressure_tol_pa=100.0, min_steady_fraction=0.5):
     """
@@ -538,7 +551,7 @@ def compare_live(live, expected, params, duration_tol=0.25, ramp_tol=0.05,
 
     * the same sequence of (mode, orientation) segments, each within ``duration_tol`` s
       as long (the first and the last are open-ended and not timed);
-    * every pressure step at most ``max_step_bar``;
+    * every pressure step at most ``max_step_bar`` per tick;
     * each steady part of ``expected`` (:func:`plateaus`) is found live (same mode,
       orientation and rho per role) for at least ``min_steady_fraction`` of its length
       and there the pressures are the expected command's steady pressures at the live
@@ -558,15 +571,16 @@ def compare_live(live, expected, params, duration_tol=0.25, ramp_tol=0.05,
             if abs(w.duration - g.duration) > duration_tol:
                 problems.append(f'{w.mode.value} (orientation {w.orientation}) lasted '
                                 f'{g.duration:.3f} s live, {w.duration:.3f} s offline')
-    step = np.abs(np.diff(live.pressure_pa, axis=0)).max() if len(live.pressure_pa) > 1 else 0
+    step = _largest_step_per_tick(live, params.tick)
     if step > params.max_step_bar * PA_PER_BAR * (1 + 1e-9):
-        problems.append(f'pressure step {step / PA_PER_BAR:.4f} bar > max_step_bar '
+        problems.append(f'pressure step {step / PA_PER_BAR:.4f} bar per tick > max_step_bar '
                         f'{params.max_step_bar}')
     cols = [STATE_NAMES.index(n) for n in
             ('mode', 'orientation', 'rho_body', 'rho_front', 'rho_left', 'rho_right')]
     quiet = (live.column('remapping') == 0) & (live.column('limited') == 0)
     after = 0      # plateaus are looked for live in order
-    for a, b, command in plateaus(expected):
+    for a, b, command in _joined(plateaus(expected), expected.state[:, cols],
+                                 expected.column('remapping')):
         key = expected.state[a, cols]
         what = (f'{command.mode.value} rho {command.rho_left:.4f}/{command.rho_right:.4f} '
                 f'(orientation {int(key[1])})')
@@ -597,6 +611,26 @@ def compare_live(live, expected, params, duration_tol=0.25, ramp_tol=0.05,
     if np.any(live.column('estop') != 0) != np.any(expected.column('estop') != 0):
         problems.append('gait/state e-stop flags differ')
     return problems
+
+
+def _joined(parts, keys, remapping):
+    """
+    Return ``plateaus`` as whole steady runs: [(first tick, end, command)].
+
+    Ticks the limiter holds back (steady gaits above rho 0.099 m at tau 100 on the
+    common-mode pressure map) split a run whose mode, orientation and rho stay, and can
+    delay its start; each run starts where its values were reached (no remap under way).
+    """
+    out = []
+    for a, b, command in parts:
+        if out and out[-1][2] == command and np.all(keys[out[-1][0]:b] == keys[a]):
+            out[-1] = (out[-1][0], b, command)
+            continue
+        while a > 0 and not remapping[a - 1] and np.all(keys[a - 1] == keys[a]) and (
+                not out or a > out[-1][1]):
+            a -= 1
+        out.append((a, b, command))
+    return out
 
 
 def _runs(mask):

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 30620000000
+    nanoseconds: 31010000000
   starting_time:
-    nanoseconds_since_epoch: 1797181922923387135
-  message_count: 10674
+    nanoseconds_since_epoch: 1797347729565838388
+  message_count: 10811
   topics_with_message_count:
   - topic_metadata:
       name: /tetrabot_demo/pressure/command
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
-    message_count: 3063
+    message_count: 3102
   - topic_metadata:
       name: /tetrabot_demo/limb_states
       type: sensor_msgs/msg/JointState
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 3063
+    message_count: 3102
   - topic_metadata:
       name: /tetrabot_demo/gait/state
       type: sensor_msgs/msg/JointState
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 3063
+    message_count: 3102
   - topic_metadata:
       name: /tetrabot_demo/gait/command
       type: sensor_msgs/msg/JointState
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 0
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 1483
+    message_count: 1503
   - topic_metadata:
       name: /tetrabot_demo/orientation
       type: std_msgs/msg/String
@@ -146,10 +146,10 @@ rosbag2_bagfile_information:
   files:
   - path: demo_expected_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797181922923387135
+      nanoseconds_since_epoch: 1797347729565838388
     duration:
-      nanoseconds: 30620000000
-    message_count: 10674
+      nanoseconds: 31010000000
+    message_count: 10811
   custom_data:
     numpy: 2.5.5
   ros_distro: jazzy

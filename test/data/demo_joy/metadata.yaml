@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 29620032163
+    nanoseconds: 30016767691
   starting_time:
-    nanoseconds_since_epoch: 1797181922923387135
-  message_count: 1482
+    nanoseconds_since_epoch: 1797347729565838388
+  message_count: 1502
   topics_with_message_count:
   - topic_metadata:
       name: /tetrabot_demo/joy
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_0d356c79cad3401e35ffeb75a96a96e08be3ef896b8b83841d73e890989372c5
-    message_count: 1482
+    message_count: 1502
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -36,9 +36,9 @@ rosbag2_bagfile_information:
   files:
   - path: demo_joy_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797181922923387135
+      nanoseconds_since_epoch: 1797347729565838388
     duration:
-      nanoseconds: 29620032163
-    message_count: 1482
+      nanoseconds: 30016767691
+    message_count: 1502
   custom_data: null
   ros_distro: jazzy

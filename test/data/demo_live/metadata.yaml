@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 9
   storage_identifier: mcap
   duration:
-    nanoseconds: 30019169286
+    nanoseconds: 33422567177
   starting_time:
-    nanoseconds_since_epoch: 1797181922509779465
-  message_count: 10514
+    nanoseconds_since_epoch: 1797347726173403756
+  message_count: 11598
   topics_with_message_count:
   - topic_metadata:
       name: /tetrabot_demo/gait/command
@@ -28,7 +28,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 1480
+    message_count: 1502
   - topic_metadata:
       name: /tetrabot_demo/gait/state
       type: sensor_msgs/msg/JointState
@@ -50,7 +50,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 3002
+    message_count: 3344
   - topic_metadata:
       name: /tetrabot_demo/pressure/command
       type: std_msgs/msg/Float64MultiArray
@@ -72,7 +72,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_1025ddc6b9552d191f89ef1a8d2f60f3d373e28b283d8891ddcc974e8c55397f
-    message_count: 3002
+    message_count: 3343
   - topic_metadata:
       name: /tetrabot_demo/limb_states
       type: sensor_msgs/msg/JointState
@@ -94,7 +94,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-    message_count: 2998
+    message_count: 3344
   - topic_metadata:
       name: /tetrabot_demo/orientation
       type: std_msgs/msg/String
@@ -160,7 +160,7 @@ rosbag2_bagfile_information:
           nsec: 854775807
         avoid_ros_namespace_conventions: false
       type_description_hash: RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e
-    message_count: 30
+    message_count: 63
   compression_format: ''
   compression_mode: ''
   relative_file_paths:
@@ -168,9 +168,9 @@ rosbag2_bagfile_information:
   files:
   - path: demo_live_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797181922509779465
+      nanoseconds_since_epoch: 1797347726173403756
     duration:
-      nanoseconds: 30019169286
-    message_count: 10514
+      nanoseconds: 33422567177
+    message_count: 11598
   custom_data: null
   ros_distro: jazzy
