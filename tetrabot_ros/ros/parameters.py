@@ -96,10 +96,10 @@ def _option_rows(prefix, options):
                        opt.description) for key, opt in options.items())
 
 
-#: The executor row of the nodes on the control path (tetrabot_ros.ros.session.executor_for).
+#: Every node's executor row (tetrabot_ros.ros.session.executor_for spins the node on it).
 EXECUTOR = Param('executor', 'string', 'events', None, '',
-                 'rclpy executor: `events` (EventsExecutor, about half the CPU per command) '
-                 'or `single` (SingleThreadedExecutor)')
+                 'rclpy executor: `events` (EventsExecutor: less CPU and latency, README '
+                 '"Latency and jitter") or `single` (SingleThreadedExecutor)')
 
 PRESSURE_DRIVER = (
     Param('backend', 'string', 'mock', None, '',
@@ -150,6 +150,11 @@ DAQ_JOYSTICK = (
           'NaN is refused'),
     Param('diagnostics_rate_hz', 'double', 1.0, (0.01, 100.0), 'Hz',
           '`/diagnostics` publication rate'),
+    Param('start_after_subscribers', 'integer', 0, (0, 100), '',
+          'publish nothing until `joy` has this many subscribers, then start the clock of '
+          'the source (a mock session plays from its first row for everyone listening); '
+          '0: at once'),
+    EXECUTOR,
 ) + tuple(row for axis in ('x', 'y') for row in (
     Param(f'{axis}.centre_v', 'double', 3.0, (-10.0, 10.0), 'V',
           f'{axis} trimpot voltage at the centre'),
@@ -196,6 +201,7 @@ STEREO_CAMERA = (
     Param('loop', 'bool', True, None, '', 'replay `video_file` again from the start at its end'),
     Param('reopen_period', 'double', 1.0, (0.01, 60.0), 's',
           'time between attempts to reopen a lost camera'),
+    EXECUTOR,
 )
 
 #: stereo_depth's obstacle-range parameters and the RangeParams field each sets.
@@ -243,6 +249,7 @@ def stereo_depth_parameters():
               read_only=False),
         Param('queue_size', 'integer', 5, (1, 100), '',
               'incomplete stamp sets kept while pairing left and right'),
+        EXECUTOR,
     ]
     return tuple(rows)
 
@@ -252,6 +259,10 @@ ROBOT_MARKERS = (
           'frame of the markers: the robot frame {O_R} (x forward, y left, z along limb 1)'),
     Param('points', 'integer', 20, (2, 1000), '', 'points per centre line'),
     Param('limb_width', 'double', 0.04, (0.001, 1.0), 'm', "line width (the limbs' diameter)"),
+    Param('odom_topic', 'string', '', None, '',
+          "nav_msgs/Odometry of the robot's pose (`twin/odom` on the twin): markers then in its "
+          "frame (`odom`) at that pose; '' keeps them in `frame_id`"),
+    EXECUTOR,
 )
 
 _BUTTON = 'button index, -1 for none'
@@ -351,6 +362,7 @@ OPERATOR_CONSOLE = (
           'gait generator whose top_limb the limb buttons set'),
     Param('driver_node', 'string', 'pressure_driver', None, '',
           'pressure driver whose ~/estop and ~/reset the buttons call'),
+    EXECUTOR,
 )
 
 TWIN = (
@@ -370,14 +382,25 @@ TWIN = (
     Param('odom_frame', 'string', 'odom', None, '', '`twin/odom` frame: the start pose'),
     Param('base_frame', 'string', 'base_link', None, '',
           'child frame of `twin/odom` and frame of `imu`: the hub, robot frame {O_R}'),
+    Param('camera_fps', 'double', 30.0, (0.0, 240.0), 'Hz',
+          "stereo frames per simulated second, published as stereo_camera's "
+          '(`stereo/left/image_raw`, `stereo/right/image_raw`, their `camera_info`); 0: off'),
+    *(row for row in STEREO_CAMERA if row.name in ('left_frame_id', 'right_frame_id')),
+    Param('video_file', 'string', '', None, '',
+          "MP4 the twin renders from a camera following the hub (640x480); '' is none; "
+          'closed at shutdown'),
+    Param('video_fps', 'double', 30.0, (1.0, 60.0), 'Hz',
+          '`video_file` frames per simulated second (each costs a render in the step thread)'),
+    EXECUTOR,
 )
 
 
 def model_parameters(defaults=None):
     """Return the model parameters' rows: meanings from ModelParams, defaults from the file."""
     defaults = load_params() if defaults is None else defaults
-    return tuple(Param(f.name, 'double', getattr(defaults, f.name), None, f.metadata['unit'],
-                       f.metadata['description']) for f in dataclasses.fields(ModelParams))
+    return tuple(Param(f.name, ros_type(getattr(defaults, f.name)), getattr(defaults, f.name),
+                       None, f.metadata['unit'], f.metadata['description'])
+                 for f in dataclasses.fields(ModelParams))
 
 
 #: Nodes that declare the model parameters (read-only) besides their own.
