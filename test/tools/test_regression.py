@@ -56,14 +56,19 @@ def perturbed(config, **model):
 
 
 def exact_tolerance():
-    """Return 0 (bit-exact) with the numpy that made demo_expected, else 1e-12."""
+    """
+    Return (rtol, atol): 0 (bit-exact) with the numpy that made demo_expected, else 1e-12, 1e-9.
+
+    Another numpy rounds some last bits otherwise; the common-mode shift subtracts
+    pressures of 1e5 Pa, so a muscle near 0 Pa keeps an absolute error near 1e-11 Pa.
+    """
     info = read_metadata_yaml(DATA / 'demo_expected' / 'metadata.yaml')
     made_with = (info.get('custom_data') or {}).get('numpy')
-    return 0.0 if made_with == np.__version__ else 1e-12
+    return (0.0, 0.0) if made_with == np.__version__ else (1e-12, 1e-9)
 
 
 def test_offline_equals_the_stored_expectation(outputs, expected):
-    assert offline.compare_outputs(outputs, expected, rtol=exact_tolerance()) == []
+    assert offline.compare_outputs(outputs, expected, *exact_tolerance()) == []
     assert len(outputs.ticks_ns) > 2000 and len(outputs.commands) > 1000
 
 
@@ -106,7 +111,8 @@ def test_expectation_shows_every_gait_and_the_remap(expected, config):
         orientation = int(expected.column('orientation')[a])
         steady = offline.steady_pressures(config.model, command, orientation,
                                           expected.ticks_ns[a:b])
-        assert np.allclose(steady, expected.pressure_pa[a:b], rtol=1e-12, atol=0)
+        assert np.allclose(steady, expected.pressure_pa[a:b], rtol=1e-12,
+                           atol=exact_tolerance()[1])
     # at the end the gait is stopped: every muscle at the pre-pressure
     assert np.all(expected.pressure_pa[-1] == config.model.pressure_offset_bar * PA_PER_BAR)
 
@@ -173,7 +179,7 @@ def test_cli_writes_the_expected_bag(tmp_path, expected):
 
     assert main(['offline', str(DATA / 'demo_joy'), '-o', str(tmp_path / 'out')]) == 0
     written = offline.read_outputs(tmp_path / 'out', NAMESPACE)
-    assert offline.compare_outputs(written, expected, rtol=exact_tolerance()) == []
+    assert offline.compare_outputs(written, expected, *exact_tolerance()) == []
 
 
 def test_data_files_are_small():

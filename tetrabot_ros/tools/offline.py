@@ -387,11 +387,11 @@ def read_outputs(path, namespace=None):
 
 
 # --- comparisons -----------------------------------------------------------------------
-def compare_outputs(a, b, rtol=0.0):
+def compare_outputs(a, b, rtol=0.0, atol=0.0):
     """
-    Return the differences between two runs (empty: equal), values within ``rtol``.
+    Return the differences between two runs (empty: equal), values within atol + rtol |v|.
 
-    ``rtol`` 0 asks for bit-identical values; angles are compared modulo 2 pi.
+    ``rtol`` and ``atol`` 0 ask for bit-identical values; angles are compared modulo 2 pi.
     """
     problems = []
     # header stamps are the node's round(t * 1e9) of a float t: within 1 us of the tick
@@ -399,7 +399,7 @@ def compare_outputs(a, b, rtol=0.0):
         return [f'tick times differ ({len(a.ticks_ns)} vs {len(b.ticks_ns)} ticks)']
 
     def close(x, y):
-        return np.abs(x - y) <= rtol * np.maximum(np.abs(x), np.abs(y))
+        return np.abs(x - y) <= atol + rtol * np.maximum(np.abs(x), np.abs(y))
 
     for name, x, y, angular in (('pressure/command', a.pressure_pa, b.pressure_pa, False),
                                 ('limb_states', a.limbs, b.limbs, True),
@@ -410,7 +410,7 @@ def compare_outputs(a, b, rtol=0.0):
         ok = close(x, y)
         if angular:
             d = np.abs(wrap_angle(x - y))
-            ok |= d <= rtol * np.pi
+            ok |= d <= atol + rtol * np.pi
         if not ok.all():
             k, j = np.argwhere(~ok)[0]
             problems.append(f'{name}: {int(np.count_nonzero(~ok))} values differ, first at '
