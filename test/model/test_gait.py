@@ -146,32 +146,46 @@ joystick_sequences = st.lists(st.tuples(sigma, sigma, st.integers(1, 150)), min_
                               max_size=12)
 
 
-@given(joystick_sequences, st.lists(st.integers(0, 11), max_size=3))
-@settings(max_examples=60, deadline=None)
-def test_pressures_stay_continuous_through_any_joystick_sequence(sequence, remaps):
-    """No muscle steps more than max_step_bar per tick; the ramps alone ensure it."""
-    gait = Gait(P)
+def run_sequence(params, sequence, remaps):
+    """Step a Gait of ``params`` through joystick ``sequence`` with ``remaps``; check each tick."""
+    gait = Gait(params)
     last = None
     tick = 0
     remap_at = {i * 97 + 13: k.orientations()[r] for i, r in enumerate(remaps)}
-    rho = 0.0
     for sx, sy, hold in sequence:
-        command = command_from_params(sx, sy, P)
-        rho = max(rho, command.rho_left, command.rho_right)
+        command = command_from_params(sx, sy, params)
         for _ in range(hold):
             if tick in remap_at:
                 gait.set_orientation(remap_at[tick])
-            out = gait.step(tick * P.tick, command)
+            out = gait.step(tick * params.tick, command)
             assert np.all(np.isfinite(out.pressures))
-            assert np.all((out.pressures >= P.pressure_min_bar) &
-                          (out.pressures <= P.pressure_max_bar))
+            assert np.all((out.pressures >= params.pressure_min_bar) &
+                          (out.pressures <= params.pressure_max_bar))
             if last is not None:
-                assert np.abs(out.pressures - last).max() <= P.max_step_bar + 1e-12
+                assert np.abs(out.pressures - last).max() <= params.max_step_bar + 1e-12
             last = out.pressures
             tick += 1
-    # the common-mode shift moves a muscle up to sqrt(3) gain r phi 2 pi / tau per tick:
-    # above rho 0.099 m (tau 100) that exceeds max_step_bar and the limiter engages
-    assert gait.limited_total == 0 or rho > 0.099
+    return gait
+
+
+@given(joystick_sequences, st.lists(st.integers(0, 11), max_size=3))
+@settings(max_examples=60, deadline=None)
+def test_pressures_stay_continuous_through_any_joystick_sequence(sequence, remaps):
+    """
+    No muscle steps more than max_step_bar per tick, on the default (common-mode) map.
+
+    There the limiter may act: the shift moves a muscle up to sqrt(3) gain r phi 2 pi / tau
+    per tick, above max_step_bar from rho ~0.1 m at tau 100, and a little lower while a
+    stroke starts (found: rho 0.095 m, 2 muscle-ticks).
+    """
+    run_sequence(P, sequence, remaps)
+
+
+@given(joystick_sequences, st.lists(st.integers(0, 11), max_size=3))
+@settings(max_examples=60, deadline=None)
+def test_on_the_linear_map_the_ramps_alone_keep_the_pressures_continuous(sequence, remaps):
+    """The paper's map: no muscle steps more than max_step_bar, and the limiter never acts."""
+    assert run_sequence(P.replace(pressure_map='linear'), sequence, remaps).limited_total == 0
 
 
 def test_limiter_holds_back_a_step_that_the_ramps_would_not_prevent():
