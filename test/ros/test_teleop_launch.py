@@ -160,7 +160,10 @@ def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(case, lab, tm
         arguments += (f'can.channel:=launch-{uuid.uuid4().hex[:8]}',)
     g = Graph(children, env, tmp_path, arguments, switches)
     if case in ('can', 'sim'):
-        assert f'backend {case}' in g.launch.output()
+        # the node is listed before its start-up line (the sim driver first waits for
+        # the twin's answer): wait for the line
+        assert processes.wait_for(lambda: f'backend {case}' in g.launch.output(), 30), \
+            g.launch.output()
     rates = g.rates()
     print(f'{case}: pressure/command {rates} Hz')
     _check_rate(rates)
