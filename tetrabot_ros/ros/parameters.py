@@ -384,7 +384,8 @@ TWIN = (
           'child frame of `twin/odom` and frame of `imu`: the hub, robot frame {O_R}'),
     Param('camera_fps', 'double', 30.0, (0.0, 240.0), 'Hz',
           "stereo frames per simulated second, published as stereo_camera's "
-          '(`stereo/left/image_raw`, `stereo/right/image_raw`, their `camera_info`); 0: off'),
+          '(`stereo/left/image_raw`, `stereo/right/image_raw`, their `camera_info`), '
+          'rendered only while an image topic has a subscriber; 0: off'),
     *(row for row in STEREO_CAMERA if row.name in ('left_frame_id', 'right_frame_id')),
     Param('video_file', 'string', '', None, '',
           "MP4 the twin renders from a camera following the hub (640x480); '' is none; "

@@ -127,8 +127,9 @@ class TwinNode(Node):
         self.odom_pub = self.create_publisher(Odometry, 'twin/odom', 10)
         self.camera_period = 1.0 / p['camera_fps'] if p['camera_fps'] > 0.0 else None
         if self.camera_period is not None:
-            from ..sim.camera import stereo_calibration
+            from ..sim.camera import FRAME_SIZE, stereo_calibration
 
+            self.frame_size = FRAME_SIZE
             self.camera_infos = [camera_info_msg(c, p[f'{side}_frame_id']) for c, side in
                                  zip(stereo_calibration(self.twin.model), ('left', 'right'))]
             self.camera_pubs = [(self.create_publisher(Image, f'stereo/{side}/image_raw',
@@ -171,9 +172,10 @@ class TwinNode(Node):
         with self.lock:
             self.requests += 1
             if kind == SET:
+                setpoints = values_pa / PA_PER_BAR
                 try:
-                    self.twin.command(values_pa / PA_PER_BAR)
-                    self.last_setpoints = values_pa / PA_PER_BAR
+                    self.twin.command(setpoints)
+                    self.last_setpoints = setpoints
                 except ValueError as err:
                     self.refused += 1
                     self.get_logger().warning(f'refused setpoints: {err}',
@@ -261,10 +263,10 @@ class TwinNode(Node):
 
     def _publish_frame(self, stamp):
         """Render the side-by-side frame; publish both eyes with their camera_info."""
-        from ..sim.camera import FRAME_SIZE
-
+        if not any(image_pub.get_subscription_count() for image_pub, _ in self.camera_pubs):
+            return                      # nobody looks: no render
         try:
-            frame = self.twin.stereo_frame(*FRAME_SIZE)
+            frame = self.twin.stereo_frame(*self.frame_size)
         except RuntimeError as err:     # no offscreen GL: the twin runs on without
             self.get_logger().error(f'stereo camera off: {err}')
             self.camera_period = None
