@@ -20,12 +20,10 @@ import sys
 
 import numpy as np
 
-from .twin import quat_to_matrix, Twin
+from .twin import FRAME_SIZE, quat_to_matrix, Twin
 from ..model.params import load_params
 from ..vision.camera_info import CameraCalibration, write_calibration
 
-#: The side-by-side frame :meth:`Twin.stereo_frame` renders by default: two 320x240 eyes.
-FRAME_SIZE = (640, 240)
 #: The eyes' camera names in the MJCF (``sim.mjcf``).
 EYES = ('stereo_left', 'stereo_right')
 

@@ -30,6 +30,8 @@ from ..install_hint import install_line
 from ..model.kinematics import config_from_lengths, limb_axes
 
 LIMBS, MUSCLES = 4, 3
+#: The side-by-side stereo frame (width, height) of :meth:`Twin.stereo_frame`: two 320x240 eyes.
+FRAME_SIZE = (640, 240)
 _LIMB1_AXIS = limb_axes()[0]
 
 
@@ -199,7 +201,7 @@ class Twin:
                     'MUJOCO_GL=osmesa') from None
         return self._renderers[key]
 
-    def stereo_frame(self, width=640, height=240):
+    def stereo_frame(self, width=FRAME_SIZE[0], height=FRAME_SIZE[1]):
         """Return one side-by-side RGB frame (left eye in the left half), ``height x width``."""
         r = self.renderer(width // 2, height)
         halves = []
