@@ -168,17 +168,57 @@ class Launch:
         return time.monotonic() - start
 
 
-def topic_rate(env, topic, log, seconds=6.0, window=200):
+def topic_rate(env, topic, log, seconds=6.0, window=200, during=None):
     """
     Return the rates ``ros2 topic hz --window WINDOW TOPIC`` prints in ``seconds`` s.
 
-    Each is the mean rate over the last ``window`` messages; ``log`` keeps the output.
+    Or while ``during()`` runs, if given. Each is the mean rate over the last ``window``
+    messages from receive times in hz's own process, which a loaded machine delays: for
+    information (:func:`publish_times` gives the publisher's); ``log`` keeps the output.
     """
     proc = processes.start([ros2_path(), 'topic', 'hz', '--window', str(window), topic],
                            log=log, env=env)
     try:
-        proc.wait(timeout=seconds)  # the measurement window: hz runs until stopped
+        if during is None:
+            proc.wait(timeout=seconds)  # the measurement window: hz runs until stopped
+        else:
+            during()
     except subprocess.TimeoutExpired:
         pass
-    processes.stop_processes([proc], timeout=5)
+    finally:
+        processes.stop_processes([proc], timeout=5)
     return [float(x) for x in re.findall(r'average rate: ([0-9.]+)', Path(log).read_text())]
+
+
+def publish_times(node, msg_type, topic, stamp=None, depth=100):
+    """
+    Subscribe rclpy ``node`` to ``topic`` (reliable, ``depth``); return the list it fills.
+
+    One (publication sequence number or None, time [s]) per message: the time the
+    publisher's DDS writer stamped it with, or ``stamp(msg)`` [s] (a header stamp).
+    """
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    times = []
+
+    def on_message(msg, info):
+        t = info['source_timestamp'] * 1e-9 if stamp is None else stamp(msg)
+        times.append((info.get('publication_sequence_number'), t))
+
+    node.create_subscription(msg_type, topic, on_message,
+                             QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE))
+    return times
+
+
+def mean_rate(times):
+    """
+    Return the publisher's mean rate [Hz] over :func:`publish_times` ``times``.
+
+    Counted by sequence numbers where the DDS gives them (a message the reader dropped
+    does not lower it), else by the messages received; 0.0 for fewer than two.
+    """
+    if len(times) < 2:
+        return 0.0
+    (first_seq, first), (last_seq, last) = times[0], times[-1]
+    published = len(times) - 1 if None in (first_seq, last_seq) else last_seq - first_seq
+    return published / (last - first) if last > first else 0.0

@@ -3,8 +3,9 @@ The teleop graph table (tetrabot_ros.tools.graph) and launch/teleop.launch.py bu
 
 The static checks read the launch file's argument table without importing ``launch``.
 The others run ``ros2 launch`` for real on the colcon build (test/labpc.py): the
-nodes as processes, checked with ``ros2 node list``, ``ros2 topic hz``, ``ros2 param``
-and ``ros2 service``, stopped with SIGINT, the driver respawned after a backend loss.
+nodes as processes, checked with ``ros2 node list``, ``ros2 param`` and ``ros2 service``,
+the rates from the publisher's own times (``ros2 topic hz`` printed alongside), stopped
+with SIGINT, the driver respawned after a backend loss.
 """
 
 import ast
@@ -17,6 +18,7 @@ import uuid
 
 import labpc
 import pytest
+from tetrabot_ros.interfaces import stamp_seconds
 from tetrabot_ros.tools import graph
 from tetrabot_ros.tools.graph import processes
 import yaml
@@ -98,6 +100,7 @@ CASES = {
     'sim': (DAQ + ('backend:=sim',), {'daq_joystick': True, 'twin': True}),
 }
 RATE_HZ, RATE_TOLERANCE = 100.0, 0.10    # pressure/command: the gait's rate_hz +- 10 %
+RATE_COUNT, RATE_TIMEOUT_S = 600, 30.0   # consecutive messages the rates are taken over
 STOP_S = 5.0                             # Ctrl-C ends every process within this
 SAFE_STATE_LINE = 'shutdown: wrote the safe state'
 
@@ -117,10 +120,33 @@ class Graph:
         up = up and not died()
         assert up, f'nodes missing from ros2 node list:\n{self.launch.output()}'
 
-    def rates(self):
-        """Return ``ros2 topic hz``'s 200-message rates of pressure/command over 6 s."""
-        return labpc.topic_rate(self.env, f'/{NAMESPACE}/pressure/command',
-                                self.tmp_path / 'hz.log')
+    def rates(self, node):
+        """
+        Return the times of pressure/command and limb_states, and ``ros2 topic hz``'s rates.
+
+        The times (labpc.publish_times) of RATE_COUNT consecutive messages to ``node``
+        (reliable): the commands' DDS source timestamps and the limb states' header
+        stamps (the step times), both the publisher's. ``ros2 topic hz`` (200-message
+        rates, from its own receive times) runs meanwhile, as a user would run it.
+        """
+        from sensor_msgs.msg import JointState
+        from std_msgs.msg import Float64MultiArray
+
+        topic = f'/{NAMESPACE}/pressure/command'
+        commands = labpc.publish_times(node, Float64MultiArray, topic)
+        limbs = labpc.publish_times(node, JointState, f'/{NAMESPACE}/limb_states',
+                                    lambda m: stamp_seconds(m.header.stamp.sec,
+                                                            m.header.stamp.nanosec))
+        enough = []
+
+        def measure():
+            enough.append(node.spin_until(
+                lambda: min(len(commands), len(limbs)) >= RATE_COUNT, RATE_TIMEOUT_S))
+
+        hz = labpc.topic_rate(self.env, topic, self.tmp_path / 'hz.log', during=measure)
+        assert enough[0], (f'{len(commands)} pressure/command, {len(limbs)} limb_states '
+                           f'in {RATE_TIMEOUT_S} s:\n{self.launch.output()}')
+        return commands[:RATE_COUNT], limbs[:RATE_COUNT], hz
 
     def interrupt(self):
         """Ctrl-C: every process gone within STOP_S, the driver's safe state in the log."""
@@ -144,16 +170,22 @@ def lab(tmp_path_factory, ros_env):
         assert left, f'left running: {labpc.leftovers(env)}'
 
 
-def _check_rate(rates):
-    assert rates, 'ros2 topic hz printed no rate'
+def _check_rate(topic, times):
+    """Check the publisher's mean rate over ``times``; return it with its intervals."""
+    rate = labpc.mean_rate(times)
+    steps = [b - a for (_, a), (_, b) in zip(times, times[1:])]
+    text = (f'{topic} {rate:.2f} Hz (intervals median {statistics.median(steps) * 1e3:.1f}'
+            f', longest {max(steps) * 1e3:.1f} ms)')
     low, high = RATE_HZ * (1 - RATE_TOLERANCE), RATE_HZ * (1 + RATE_TOLERANCE)
-    assert low <= statistics.median(rates) <= high, f'pressure/command at {rates} Hz'
+    assert low <= rate <= high, f'published at {text}'
+    return text
 
 
 @pytest.mark.ros
 @pytest.mark.slow
 @pytest.mark.parametrize('case', sorted(CASES))
-def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(case, lab, tmp_path):
+def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(
+        case, lab, tmp_path, ros_node):
     env, children = lab
     arguments, switches = CASES[case]
     if case == 'can':   # a virtual bus of this test's own
@@ -164,9 +196,10 @@ def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(case, lab, tm
         # the twin's answer): wait for the line
         assert processes.wait_for(lambda: f'backend {case}' in g.launch.output(), 30), \
             g.launch.output()
-    rates = g.rates()
-    print(f'{case}: pressure/command {rates} Hz')
-    _check_rate(rates)
+    commands, limbs, hz = g.rates(ros_node)
+    print(f'{case}: ros2 topic hz {hz} Hz')
+    print(f'{case}: {_check_rate("pressure/command", commands)} by source timestamps')
+    print(f'{case}: {_check_rate("limb_states", limbs)} by header stamps')
     g.interrupt()
 
 
