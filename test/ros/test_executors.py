@@ -71,9 +71,9 @@ def test_an_unknown_executor_stops_the_node_with_a_reason(start_node, tmp_path, 
 
 @pytest.mark.ros   # rclpy messages and serialization
 def test_a_refilled_message_is_the_message_built_fresh():
-    """The tick's preallocated messages serialise to the bytes of ones built anew."""
+    """The tick's serialized messages are the bytes of ones built anew, stamps and all."""
     import numpy as np
-    from rclpy.serialization import serialize_message
+    from rclpy.serialization import deserialize_message, serialize_message
     from sensor_msgs.msg import JointState
     from tetrabot_ros.interfaces import STATE_NAMES
     from tetrabot_ros.ros.messages import Preallocated, pressure_buffer, pressure_msg
@@ -81,16 +81,23 @@ def test_a_refilled_message_is_the_message_built_fresh():
     rng = np.random.default_rng(14)
     pressure = pressure_buffer()
     state = Preallocated(JointState(name=list(STATE_NAMES)), 'position', len(STATE_NAMES))
-    storage = pressure.msg.data
-    for _ in range(5):
+    assert state.fill(np.zeros(len(STATE_NAMES))) == serialize_message(state.msg) == \
+        serialize_message(JointState(name=list(STATE_NAMES),
+                                     position=[0.0] * len(STATE_NAMES)))
+    view = pressure.values
+    for k in range(5):
         values = rng.uniform(-1e6, 1e6, 12)
         values[3] = np.nan   # NaN travels as before, for the driver to refuse
-        assert serialize_message(pressure.fill(values)) == \
-            serialize_message(pressure_msg(values))
+        assert pressure.fill(values) == serialize_message(pressure_msg(values))
         positions = rng.uniform(-10, 10, len(STATE_NAMES)).tolist()
-        assert serialize_message(state.fill(positions)) == \
-            serialize_message(JointState(name=list(STATE_NAMES), position=positions))
-    assert pressure.msg.data is storage   # refilled in place, not replaced
+        sec, nanosec = 1_700_000_000 + k, 999_999_999 - k
+        state.set_stamp(sec, nanosec)
+        fresh = JointState(name=list(STATE_NAMES), position=positions)
+        fresh.header.stamp.sec, fresh.header.stamp.nanosec = sec, nanosec
+        assert state.fill(positions) == serialize_message(fresh)
+        back = deserialize_message(state.fill(positions), JointState)
+        assert list(back.position) == positions and back.header.stamp == fresh.header.stamp
+    assert pressure.values is view   # rewritten in place, not replaced
     with pytest.raises(ValueError):
         pressure.fill(np.zeros(11))       # a wrong count is an error, not a short message
 

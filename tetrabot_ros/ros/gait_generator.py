@@ -65,14 +65,14 @@ class GaitGeneratorNode(Node):
         self.pub_limbs = self.create_publisher(JointState, Topic.LIMB_STATES, COMMAND_QOS)
         self.pub_state = self.create_publisher(JointState, Topic.GAIT_STATE, COMMAND_QOS)
         self.pub_orientation = self.create_publisher(String, Topic.ORIENTATION, LATCHED_QOS)
-        # the tick's messages, built once: the core writes each step into their storage
+        # the tick's messages, serialized once: the core writes each step into their bytes
         self._pressure = pressure_buffer()
         self._limbs = Preallocated(JointState(name=list(LIMB_STATE_NAMES)), 'position',
                                    len(LIMB_STATE_NAMES))
         self._state = Preallocated(JointState(name=list(STATE_NAMES)), 'position',
                                    len(STATE_NAMES))
         self._into = (self._pressure.values, self._limbs.values, self._state.values)
-        self._stamped = ((self.pub_limbs, self._limbs.msg), (self.pub_state, self._state.msg))
+        self._stamped = ((self.pub_limbs, self._limbs), (self.pub_state, self._state))
         self._clock = self.get_clock()
         self.create_subscription(JointState, Topic.GAIT_COMMAND, self._on_command, COMMAND_QOS)
         if self.cfg['cmd_vel_stamped']:
@@ -201,13 +201,13 @@ class GaitGeneratorNode(Node):
         self.timer.reset()
 
     def _step(self, t):
-        """Step the core into the messages' storage and publish them (no allocation)."""
+        """Step the core into the serialized messages and publish them (nothing converted)."""
         out = self.core.step(t, self._into)
-        self.pub_pressure.publish(self._pressure.msg)
+        self._pressure.publish(self.pub_pressure)
         sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
-        for pub, msg in self._stamped:
-            msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nanosec
-            pub.publish(msg)
+        for pub, message in self._stamped:
+            message.set_stamp(sec, nanosec)
+            message.publish(pub)
         if out.orientation is not None:
             self.pub_orientation.publish(String(data=out.orientation))
 

@@ -109,9 +109,9 @@ class JoystickMapperNode(Node):
             self._publish(command, self.get_clock().now().to_msg())
 
     def _publish(self, command, stamp):
-        msg = self._command.fill(command.values())
-        msg.header.stamp = stamp
-        self.pub.publish(msg)
+        self._command.values[:] = command.values()
+        self._command.set_stamp(stamp.sec, stamp.nanosec)
+        self._command.publish(self.pub)
 
     def _act(self, action):
         if action == 'estop':

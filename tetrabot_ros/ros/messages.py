@@ -8,9 +8,11 @@ profiles that the command and latched topics of the graph share.
 """
 
 import array
+import struct
 
 import numpy as np
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension, MultiArrayLayout
 
 from ..interfaces import PRESSURE_LAYOUT
@@ -44,29 +46,68 @@ def pressure_msg(values_pa, stamp=None):
 
 class Preallocated:
     """
-    One message of a fixed float64 array field, refilled in place for each publication.
+    One message of a fixed layout, kept serialized; its float64 array and stamp rewritten in place.
 
-    ``msg`` is the message (built once, e.g. with its names or layout); ``field`` its
-    float64 sequence field, given ``size`` zeros once. :meth:`fill` copies the values
-    into that storage through a numpy view, so a publication allocates nothing and
-    skips rosidl's per-element check of a list; the values are the same doubles.
+    ``msg`` is the message, built once with its names or layout; ``field`` its float64
+    sequence field, of ``size`` values. The message is serialized once (CDR, the bytes rmw
+    sends): :attr:`values` is a numpy view of the field's doubles inside those bytes and
+    :meth:`set_stamp` writes ``header.stamp`` there. :meth:`publish` hands the bytes to
+    rclpy's serialized publish, which converts nothing; publishing ``msg`` would build the
+    C message from the Python one each time, every name string included.
     """
 
     def __init__(self, msg, field, size):
-        """Give ``msg.field`` ``size`` zeros and keep a writable view of them."""
+        """Serialize ``msg`` with ``size`` values in ``field``; find them and the stamp."""
+        # distinct doubles and stamp fields mark where the values lie in the bytes
+        marks = np.random.default_rng(14).uniform(1.0, 2.0, size)
+        setattr(msg, field, array.array('d', marks))
+        stamped = hasattr(msg, 'header')
+        if stamped:
+            msg.header.stamp.sec, msg.header.stamp.nanosec = _MARK_SEC, _MARK_NANOSEC
+        self._bytes = bytearray(serialize_message(msg))
+        order = '<' if self._bytes[1] & 1 else '>'   # the CDR encapsulation: LE or BE
+        self._view = np.frombuffer(self._bytes, dtype=order + 'f8', count=size,
+                                   offset=_unique(self._bytes, marks.astype(order + 'f8')
+                                                  .tobytes(), field))
+        self._view[:] = 0.0
+        self._stamp = None
+        if stamped:
+            self._stamp = struct.Struct(order + 'iI')
+            self._stamp_at = _unique(self._bytes, self._stamp.pack(_MARK_SEC, _MARK_NANOSEC),
+                                     'header.stamp')
+            self._stamp.pack_into(self._bytes, self._stamp_at, 0, 0)
+            msg.header.stamp.sec, msg.header.stamp.nanosec = 0, 0
         setattr(msg, field, array.array('d', bytes(8 * size)))
-        self.msg = msg   # the setter may have copied: view what the message holds
-        self._view = np.frombuffer(getattr(msg, field), dtype=np.float64)
+        self.msg = msg   # the message as built (zeros, stamp 0): what the bytes hold at first
 
     @property
     def values(self):
-        """Return the writable float64 array of the field: writing it writes the message."""
+        """Return the writable float64 array of the field: writing it writes the bytes."""
         return self._view
 
+    def set_stamp(self, sec, nanosec):
+        """Write ``header.stamp`` (the message must have a header)."""
+        self._stamp.pack_into(self._bytes, self._stamp_at, sec, nanosec)
+
     def fill(self, values):
-        """Copy ``values`` (exactly ``size`` numbers) in; return the message."""
+        """Copy ``values`` (exactly ``size`` numbers) in; return the serialized message."""
         self._view[:] = values
-        return self.msg
+        return bytes(self._bytes)
+
+    def publish(self, publisher):
+        """Publish the message as it now is on ``publisher`` (of the message's type)."""
+        publisher.publish(bytes(self._bytes))
+
+
+_MARK_SEC, _MARK_NANOSEC = 0x5EC0_A7B1, 0x3B9A_C9F7   # a stamp no message template holds
+
+
+def _unique(data, pattern, what):
+    """Return the one offset of ``pattern`` in ``data``; RuntimeError if not exactly one."""
+    at = data.find(pattern)
+    if at < 0 or data.find(pattern, at + 1) >= 0:
+        raise RuntimeError(f'cannot place {what} in the serialized message')
+    return at
 
 
 def pressure_buffer():
