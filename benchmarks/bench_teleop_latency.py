@@ -29,6 +29,7 @@ import json
 import math
 import os
 from pathlib import Path
+import struct
 import sys
 import tempfile
 import time
@@ -36,6 +37,7 @@ import time
 import numpy as np
 import psutil
 import rclpy
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from sensor_msgs.msg import JointState, Joy
@@ -56,7 +58,13 @@ JITTER_GOAL_TEXT = {'': 'p99 < 0.5 ms', 'busy_': 'p99 < 1 ms'}
 
 
 class Recorder:
-    """Subscriptions of the bench: arrival and source times from the DDS message info."""
+    """
+    Subscriptions of the bench: arrival and source times from the DDS message info.
+
+    pressure/command and limb_states are taken serialized (raw): the bench needs only
+    their times and the header stamp, so it converts nothing and competes less with the
+    nodes it measures.
+    """
 
     def __init__(self, node, ns):
         self.pressure = []          # (source ns, received ns)
@@ -64,23 +72,26 @@ class Recorder:
         self.step_stamps = []       # limb_states stamps [s]
         self.limb_arrivals = []     # received ns
         node.create_subscription(Float64MultiArray, f'{ns}/pressure/command', self._on_pressure,
-                                 RELIABLE)
+                                 RELIABLE, raw=True)
         node.create_subscription(JointState, f'{ns}/gait/state', self._on_state, RELIABLE)
-        node.create_subscription(JointState, f'{ns}/limb_states', self._on_limbs, RELIABLE)
+        node.create_subscription(JointState, f'{ns}/limb_states', self._on_limbs, RELIABLE,
+                                 raw=True)
 
-    def _on_pressure(self, msg, info):
+    def _on_pressure(self, data, info):
         self.pressure.append((info['source_timestamp'], info['received_timestamp']))
 
     def _on_state(self, msg, info):
         stamp = dict(zip(msg.name, msg.position)).get('command_stamp', 0.0)
         self.state.append((info['source_timestamp'], int(round(stamp * 1e9))))
 
-    def _on_limbs(self, msg, info):
-        self.step_stamps.append(msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+    def _on_limbs(self, data, info):
+        # CDR: 4 bytes of encapsulation (byte 1: little-endian flag), then header.stamp
+        sec, nanosec = struct.unpack_from('<iI' if data[1] & 1 else '>iI', data, 4)
+        self.step_stamps.append(sec + nanosec * 1e-9)
         self.limb_arrivals.append(info['received_timestamp'])
 
 
-def run_joy(node, pub, seconds, rate, moving):
+def run_joy(executor, node, pub, seconds, rate, moving):
     """Publish Joy at ``rate`` for ``seconds``; return the publication stamps [ns]."""
     stamps = []
     start = time.monotonic()
@@ -91,7 +102,7 @@ def run_joy(node, pub, seconds, rate, moving):
             left = due - time.monotonic()
             if left <= 0:
                 break
-            rclpy.spin_once(node, timeout_sec=min(left, 0.002))
+            executor.spin_once(timeout_sec=min(left, 0.002))
         # forward all the time; the y axis sweeps so that every message changes rho
         y = 0.6 + 0.3 * math.sin(2.0 * math.pi * i / 97.0) if moving else 0.8
         msg = Joy(axes=[0.0, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
@@ -103,11 +114,11 @@ def run_joy(node, pub, seconds, rate, moving):
     return stamps
 
 
-def spin_for(node, seconds):
-    """Spin ``node`` for ``seconds``."""
+def spin_for(executor, seconds):
+    """Spin ``executor`` for ``seconds``."""
     end = time.monotonic() + seconds
     while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=0.01)
+        executor.spin_once(timeout_sec=0.01)
 
 
 def latencies(joy_stamps, rec):
@@ -168,6 +179,10 @@ def measure(args, ns, params, tmp, children):
     node = rclpy.create_node('bench_teleop')
     pub = node.create_publisher(Joy, f'{ns}/joy', 10)
     rec = Recorder(node, ns)
+    # one executor for the run (rclpy.spin_once would add and remove the node each call);
+    # single-threaded: rclpy's EventsExecutor fails on a raw subscription with message info
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
     ps = {name: psutil.Process(p.pid) for name, p in procs.items()}
     ps['bench (3rd process)'] = psutil.Process()
     figures = {}
@@ -175,23 +190,24 @@ def measure(args, ns, params, tmp, children):
         deadline = time.monotonic() + 30
         while (pub.get_subscription_count() == 0 or not rec.state) and \
                 time.monotonic() < deadline:
-            rclpy.spin_once(node, timeout_sec=0.05)
+            executor.spin_once(timeout_sec=0.05)
         if not rec.state:
             raise SystemExit(f'the nodes did not come up; logs in {tmp}')
-        run_joy(node, pub, 2.0, args.rate, True)       # warm-up, not measured
-        spin_for(node, 1.0)
+        run_joy(executor, node, pub, 2.0, args.rate, True)       # warm-up, not measured
+        spin_for(executor, 1.0)
         for phase, moving in (('latency', True), ('jitter', False), ('busy', False)):
             busy = [f'busy{k}' for k in range(os.cpu_count() or 1)] if phase == 'busy' else []
             for name in busy:
                 children.start(name, [sys.executable, '-c', BUSY])
             mark_s = len(rec.step_stamps)
             before, t0 = cpu_seconds(ps), time.monotonic()
-            stamps = run_joy(node, pub, args.seconds, args.rate if moving else 20.0, moving)
+            stamps = run_joy(executor, node, pub, args.seconds,
+                             args.rate if moving else 20.0, moving)
             wall = time.monotonic() - t0
             after = cpu_seconds(ps)
             if busy:
                 children.stop(*busy)
-            spin_for(node, 0.5)
+            spin_for(executor, 0.5)
             cpu = cpu_percent(before, after, wall)
             if moving:
                 lat, superseded = latencies(stamps, rec)
@@ -210,6 +226,7 @@ def measure(args, ns, params, tmp, children):
                 figures[f'cpu_percent_{phase}_phase'] = cpu
     finally:
         children.stop()
+        executor.shutdown()
         node.destroy_node()
         rclpy.shutdown()
     return figures
