@@ -14,7 +14,9 @@ and config/teleop.yaml) in a namespace of their own; this process is the third o
    arrival intervals here. Goal: p99 under 0.5 ms.
 3. Busy: phase 2 again with every core kept busy by a spinning process of its own
    (normal priority, as a compile or a test run beside the robot). Goal: p99 under 1 ms.
-CPU: each node under 5 % of one core in the latency phase (Joy at 100 Hz).
+CPU: each node under 5 % of one core in the latency phase (Joy at 100 Hz). Its baseline,
+measured in the same run: benchmarks/rclpy_floor.py's two nodes, which take and publish
+the same messages at the same rates and do none of the work (rclpy's floor).
 
 usage: bench_teleop_latency.py [--seconds 60] [--rate 100] [--rt] [--executor events|single]
        [--check] [--json out.json]
@@ -46,6 +48,7 @@ from tetrabot_ros.tools.domains import domain_for_run, loopback_env
 from tetrabot_ros.tools.graph.processes import Children, executable, run_main
 
 CONFIG = Path(__file__).resolve().parents[1] / 'config'
+FLOOR = Path(__file__).resolve().parent / 'rclpy_floor.py'   # the nodes' baseline
 NODES = ('gait_generator', 'joystick_mapper')   # the two measured
 RELIABLE = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 ENABLE = 4          # config/teleop.yaml: enable_button
@@ -224,12 +227,39 @@ def measure(args, ns, params, tmp, children):
                 figures[f'{key}arrival_jitter_ms'] = stats(np.abs(arrivals - period) * 1e3)
                 figures[f'{key}steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
                 figures[f'cpu_percent_{phase}_phase'] = cpu
+        figures['cpu_percent_floor'] = measure_floor(args, ns, tmp, children, node, executor)
     finally:
         children.stop()
         executor.shutdown()
         node.destroy_node()
         rclpy.shutdown()
     return figures
+
+
+def measure_floor(args, ns, tmp, children, node, executor):
+    """
+    Return the CPU [% of one core] of rclpy_floor.py's two nodes in the latency phase.
+
+    They get the nodes' traffic (the same Joy, subscribed outputs) and do none of the
+    work: the baseline of the nodes' CPU.
+    """
+    floor_ns = f'{ns}_floor'
+    procs = {name: children.start(f'floor_{name}', [
+        sys.executable, str(FLOOR), role, '--ros-args', '-r', f'__ns:={floor_ns}'],
+        log=tmp / f'floor_{role}.log') for name, role in zip(NODES, ('generator', 'mapper'))}
+    pub = node.create_publisher(Joy, f'{floor_ns}/joy', 10)
+    rec = Recorder(node, floor_ns)
+    deadline = time.monotonic() + 30
+    while (pub.get_subscription_count() == 0 or not rec.pressure) and \
+            time.monotonic() < deadline:
+        run_joy(executor, node, pub, 0.1, args.rate, True)
+    if not rec.pressure:
+        raise SystemExit(f'the floor nodes did not come up; logs in {tmp}')
+    run_joy(executor, node, pub, 2.0, args.rate, True)
+    ps = {name: psutil.Process(p.pid) for name, p in procs.items()}
+    before, t0 = cpu_seconds(ps), time.monotonic()
+    run_joy(executor, node, pub, args.seconds, args.rate, True)
+    return cpu_percent(before, cpu_seconds(ps), time.monotonic() - t0)
 
 
 def main(argv=None):
@@ -276,6 +306,11 @@ def main(argv=None):
         cpu = figures[f'cpu_percent_{phase}_phase']
         print(f'CPU, {phase} phase (% of one core): ' +
               ', '.join(f'{name} {value:.1f}' for name, value in cpu.items()))
+    floor = figures['cpu_percent_floor']
+    print('rclpy floor, latency phase (benchmarks/rclpy_floor.py: the same traffic, no work; '
+          '% of one core): ' + ', '.join(
+              f'{name} {floor[name]:.1f} (node {cpu[name] / floor[name]:.2f}x)'
+              for name in NODES for cpu in [figures['cpu_percent_latency_phase']]))
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2))
     missed = [f'{key} {stat} {figures[key][stat]:.3f} >= {goal:g}'
