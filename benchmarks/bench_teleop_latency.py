@@ -14,9 +14,10 @@ and config/teleop.yaml) in a namespace of their own; this process is the third o
    arrival intervals here. Goal: p99 under 0.5 ms.
 3. Busy: phase 2 again with every core kept busy by a spinning process of its own
    (normal priority, as a compile or a test run beside the robot). Goal: p99 under 1 ms.
-CPU: each node under 5 % of one core in the latency phase (Joy at 100 Hz). Its baseline,
-measured in the same run: benchmarks/rclpy_floor.py's two nodes, which take and publish
-the same messages at the same rates and do none of the work (rclpy's floor).
+CPU: each node under 5 % of one core in the latency phase (Joy at 100 Hz).
+Baseline, measured in the same run: benchmarks/rclpy_floor.py's two nodes, which take and
+publish the same messages at the same rates and do none of the work (rclpy's floor); its
+CPU and Joy-to-pressure latency beside the nodes', and the ratios.
 
 usage: bench_teleop_latency.py [--seconds 60] [--rate 100] [--rt] [--executor events|single]
        [--check] [--json out.json]
@@ -227,7 +228,8 @@ def measure(args, ns, params, tmp, children):
                 figures[f'{key}arrival_jitter_ms'] = stats(np.abs(arrivals - period) * 1e3)
                 figures[f'{key}steps_per_s'] = float(len(steps) / (steps.sum() or 1.0))
                 figures[f'cpu_percent_{phase}_phase'] = cpu
-        figures['cpu_percent_floor'] = measure_floor(args, ns, tmp, children, node, executor)
+        figures['cpu_percent_floor'], figures['floor_latency_ms'] = measure_floor(
+            args, ns, tmp, children, node, executor)
     finally:
         children.stop()
         executor.shutdown()
@@ -238,10 +240,10 @@ def measure(args, ns, params, tmp, children):
 
 def measure_floor(args, ns, tmp, children, node, executor):
     """
-    Return the CPU [% of one core] of rclpy_floor.py's two nodes in the latency phase.
+    Return (CPU [% of one core], latency figures) of rclpy_floor.py's two nodes.
 
-    They get the nodes' traffic (the same Joy, subscribed outputs) and do none of the
-    work: the baseline of the nodes' CPU.
+    They get the latency phase's traffic (the same Joy, subscribed outputs) and do none
+    of the work: the baseline of the nodes' CPU and latency.
     """
     floor_ns = f'{ns}_floor'
     procs = {name: children.start(f'floor_{name}', [
@@ -258,8 +260,10 @@ def measure_floor(args, ns, tmp, children, node, executor):
     run_joy(executor, node, pub, 2.0, args.rate, True)
     ps = {name: psutil.Process(p.pid) for name, p in procs.items()}
     before, t0 = cpu_seconds(ps), time.monotonic()
-    run_joy(executor, node, pub, args.seconds, args.rate, True)
-    return cpu_percent(before, cpu_seconds(ps), time.monotonic() - t0)
+    stamps = run_joy(executor, node, pub, args.seconds, args.rate, True)
+    cpu = cpu_percent(before, cpu_seconds(ps), time.monotonic() - t0)
+    spin_for(executor, 0.5)
+    return cpu, stats(latencies(stamps, rec)[0])
 
 
 def main(argv=None):
@@ -306,11 +310,13 @@ def main(argv=None):
         cpu = figures[f'cpu_percent_{phase}_phase']
         print(f'CPU, {phase} phase (% of one core): ' +
               ', '.join(f'{name} {value:.1f}' for name, value in cpu.items()))
-    floor = figures['cpu_percent_floor']
-    print('rclpy floor, latency phase (benchmarks/rclpy_floor.py: the same traffic, no work; '
-          '% of one core): ' + ', '.join(
-              f'{name} {floor[name]:.1f} (node {cpu[name] / floor[name]:.2f}x)'
-              for name in NODES for cpu in [figures['cpu_percent_latency_phase']]))
+    floor, cpu = figures['cpu_percent_floor'], figures['cpu_percent_latency_phase']
+    print("rclpy floor (benchmarks/rclpy_floor.py: the latency phase's traffic, no work): "
+          'CPU ' + ', '.join(f'{name} {floor[name]:.1f} % (node {cpu[name] / floor[name]:.2f}x)'
+                             for name in NODES) +
+          '; Joy -> pressure/command median {median:.2f} ms, p99 {p99:.2f} ms, max {max:.2f} '
+          'ms'.format(**figures['floor_latency_ms']) +
+          f' (node median {lat["median"] / figures["floor_latency_ms"]["median"]:.2f}x)')
     if args.json:
         args.json.write_text(json.dumps(figures, indent=2))
     missed = [f'{key} {stat} {figures[key][stat]:.3f} >= {goal:g}'
