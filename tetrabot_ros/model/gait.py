@@ -144,6 +144,10 @@ class GaitOutput(NamedTuple):
     limited: int            # muscles held back by max_step_bar this tick
 
 
+#: Gait._constants: s, beta, spin, psi (per role) and the role of each limb.
+_Constants = Tuple[FloatArray, FloatArray, FloatArray, FloatArray, npt.NDArray[np.intp]]
+
+
 class Gait:
     """
     The gait for one robot: :meth:`evaluate` is steady state, :meth:`step` transitions.
@@ -164,8 +168,7 @@ class Gait:
         self._rho = np.zeros(4)
         self._patterns: List[Optional[Pattern]] = [None] * 4
         self._phi_cache: Tuple[Optional[bytes], FloatArray] = (None, np.zeros(4))
-        self._const_cache: Dict[Tuple[Tuple[Optional[Pattern], ...], int],
-                                Tuple[FloatArray, ...]] = {}
+        self._const_cache: Dict[Tuple[Tuple[Optional[Pattern], ...], int], _Constants] = {}
         self._last: Optional[FloatArray] = None
         self._t_last: Optional[float] = None
 
@@ -224,13 +227,13 @@ class Gait:
         return phi
 
     def _constants(self, patterns: Sequence[Optional[Pattern]],
-                   orientation: Orientation) -> Tuple[FloatArray, ...]:
+                   orientation: Orientation) -> _Constants:
         """Return (s, beta, spin, psi, order) arrays, cached per patterns and orientation."""
         key = (tuple(patterns), orientation.index)
         cached = self._const_cache.get(key)
         if cached is None:
             s, beta, spin = np.array([pat or (1.0, 0.0, 0.0) for pat in patterns]).T
-            order = np.asarray(orientation.role_of_limb)
+            order = np.asarray(orientation.role_of_limb, dtype=np.intp)
             cached = (s, beta, spin, np.asarray(orientation.psi)[order], order)
             self._const_cache[key] = cached
         return cached

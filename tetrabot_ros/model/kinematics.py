@@ -51,7 +51,8 @@ def _out(a: FloatArray) -> Floats:
 
 def _sinc(u: npt.ArrayLike) -> FloatArray:
     """Return sin(u) / u, 1 at u = 0 (numpy's sinc is normalised by pi)."""
-    return np.sinc(np.asarray(u, dtype=float) / np.pi)
+    out: FloatArray = np.sinc(np.asarray(u, dtype=float) / np.pi)
+    return out
 
 
 def wrap_angle(a: npt.ArrayLike) -> Floats:
