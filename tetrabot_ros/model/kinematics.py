@@ -243,7 +243,7 @@ def _limb_rotations() -> FloatArray:
     """Return the read-only (4, 3, 3) limb placements of the corrected eq (9)."""
     base = [np.eye(3)] + [rot_z(2.0 * np.pi * (k - 2) / 3.0) @ rot_y(np.pi / 2.0 + DELTA)
                           for k in (2, 3, 4)]
-    out = np.stack(base)
+    out: FloatArray = np.stack(base)
     out.setflags(write=False)
     return out
 
