@@ -62,6 +62,17 @@ def stamp_seconds(sec: int, nanosec: int) -> float:
     return sec + nanosec * 1e-9
 
 
+def seconds_stamp(t: float) -> tuple[int, int]:
+    """
+    Return (sec, nanosec) of ``t`` seconds, to the nearest nanosecond, nanosec < 10^9.
+
+    Rounded whole, so 2.9999999999999996 s (three seconds of 0.01 s steps) is (3, 0);
+    rounding the fraction alone would give (2, 0), a stamp a second early.
+    """
+    sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+    return sec, nanosec
+
+
 # --- the orientation topic -----------------------------------------------------------
 @dataclass(frozen=True)
 class OrientationInfo:

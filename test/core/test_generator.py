@@ -150,3 +150,14 @@ def test_a_step_into_the_message_storage_is_the_step_into_new_arrays():
         for x, y in zip((a.pressures_pa, a.limb_positions, a.state), into):
             assert x.tobytes() == y.tobytes(), k   # bit for bit
         assert a.orientation == b.orientation
+
+
+@pytest.mark.parametrize('t, stamp', [(1.5, (1, 500_000_000)), (0.0, (0, 0)),
+                                      (2.9999999999999996, (3, 0)),
+                                      (sum([0.01] * 300), (3, 0))])
+def test_seconds_stamp_rounds_the_whole_time_and_inverts_stamp_seconds(t, stamp):
+    """The stamps of the generator's and the twin's steps: never a second early."""
+    from tetrabot_ros.interfaces import seconds_stamp, stamp_seconds
+
+    assert seconds_stamp(t) == stamp
+    assert abs(stamp_seconds(*seconds_stamp(t)) - t) <= 5e-10 * max(1.0, t / 1e6)

@@ -43,7 +43,8 @@ from .messages import COMMAND_QOS, LATCHED_QOS, Preallocated, pressure_buffer
 from .parameters import declare_model_parameters, declare_parameters, GAIT_GENERATOR
 from ..core.commands import MalformedInput
 from ..core.generator import Generator, GeneratorConfig, Offer
-from ..interfaces import LIMB_STATE_NAMES, Service, stamp_seconds, STATE_NAMES, Topic
+from ..interfaces import (LIMB_STATE_NAMES, seconds_stamp, Service, stamp_seconds, STATE_NAMES,
+                          Topic)
 
 
 class GaitGeneratorNode(Node):
@@ -204,7 +205,7 @@ class GaitGeneratorNode(Node):
         """Step the core into the serialized messages and publish them (nothing converted)."""
         out = self.core.step(t, self._into)
         self._pressure.publish(self.pub_pressure)
-        sec, nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+        sec, nanosec = seconds_stamp(t)
         for pub, message in self._stamped:
             message.set_stamp(sec, nanosec)
             message.publish(pub)

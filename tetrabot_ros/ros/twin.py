@@ -46,7 +46,7 @@ from .parameters import declare_model_parameters, declare_parameters, TWIN
 from .stereo_camera import camera_info_msg
 from ..hardware.base import BackendUnavailable
 from ..hardware.sim import SET, TwinServer
-from ..interfaces import Topic
+from ..interfaces import seconds_stamp, Topic
 from ..model.pressure import PA_PER_BAR
 from ..vision.frames import image_fields, split_side_by_side
 
@@ -59,8 +59,8 @@ TF2_HINT = 'sudo apt install ros-jazzy-tf2-msgs (a ROS 2 Jazzy install has it)'
 
 
 def _stamp(t):
-    sec = int(t)
-    return Time(sec=sec, nanosec=int(round((t - sec) * 1e9)) % 1000000000)
+    sec, nanosec = seconds_stamp(t)
+    return Time(sec=sec, nanosec=nanosec)
 
 
 def ground_truth(stamp, frames, position, quaternion, velocity, rate):
