@@ -7,6 +7,8 @@ with the calibration of its rendered cameras, and stereo_depth, unchanged, must 
 the textured wall of the scene at its distance.
 """
 
+import statistics
+
 from conftest import CONFIG
 import pytest
 from tetrabot_ros.tools import graph
@@ -59,7 +61,10 @@ def test_twin_frames_reach_stereo_depth_with_the_matching_calibration(
         1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
     stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got['left']]
     gaps = [b - a for a, b in zip(stamps, stamps[1:])]
-    assert all(0.02 < g < 0.05 for g in gaps[-5:]), gaps       # 30 fps of simulated time
+    # 30 fps of simulated time (frames on the 10 ms step grid: 0.03 or 0.04 s apart); the
+    # sensor-data QoS is best effort, so a loaded machine may drop one: a gap of 2 or more
+    # frames is allowed, a shorter gap than a frame or a median off 30 fps is not
+    assert min(gaps) > 0.02 and 0.02 < statistics.median(gaps) < 0.05, repr(gaps)
 
     ranges = [m.range for m in got['range'][-5:]]
     assert all(r == pytest.approx(FACE_X, rel=0.03) for r in ranges), (
@@ -80,3 +85,16 @@ def test_camera_fps_zero_renders_nothing(start_node, ros_node, tmp_path):
     twin = start_twin(start_node, tmp_path, '-p', 'camera_fps:=0.0')
     assert ros_node.spin_until(lambda: clock and clock[-1].clock.sec >= 1, 60.0), twin.output()
     assert images == []
+
+
+def test_twin_stamps_of_step_times_never_go_back():
+    """300 steps of 10 ms (t summed in floats, as the twin does) give rising /clock stamps."""
+    from tetrabot_ros.ros.twin import _stamp
+
+    t, last = 0.0, -1.0
+    for _ in range(300):
+        t += 0.01
+        stamp = _stamp(t)
+        now = stamp.sec + stamp.nanosec * 1e-9
+        assert now > last, (t, stamp)
+        last = now
