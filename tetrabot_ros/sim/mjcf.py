@@ -24,6 +24,8 @@ STEREO_BASELINE = 0.060
 #: The floor plane's rendering grid [m] (MuJoCo draws a plane as quads of this size; no
 #: effect on contact). 0.1 m made llvmpipe spend 3/4 of a stereo frame on 160 000 quads.
 FLOOR_GRID = 0.5
+#: Standard gravity [m/s^2], MuJoCo's default.
+GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
@@ -32,8 +34,11 @@ class TwinParams:
     The twin's physical parameters; the README's "Digital twin" section states them.
 
     Joint stiffness per hinge is ``stiffness_vented + stiffness_per_bar * mean P`` of
-    the limb (its common-mode pressure, bar) in N m/rad, damping ``damping_ratio``
-    of the critical value for the segment's armature.
+    the limb (its common-mode pressure, bar) in N m/rad, damping ``damping`` in
+    N m s/rad. A floor tilted by ``floor_tilt`` [rad], downhill toward the azimuth
+    ``floor_tilt_direction`` [rad from +X], is modelled by tilting gravity toward that side
+    (:func:`gravity`): the world frame stays the floor's, so the hub path is measured
+    along the floor and the boxes of a scene tilt with it.
     """
 
     segments: int = 8
@@ -49,6 +54,8 @@ class TwinParams:
     damping: float = 0.05             # N m s/rad per hinge
     armature: float = 2e-4            # kg m^2 per hinge (numerical stability at 1 ms)
     hinge_range: float = 0.6          # rad, each hinge's limit
+    floor_tilt: float = 0.0           # rad, the floor's slope (0: level)
+    floor_tilt_direction: float = 0.0  # rad, the downhill azimuth in the floor plane
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the one to fix."""
@@ -63,9 +70,25 @@ class TwinParams:
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f'{name} must be a finite number >= 0, got {v!r}')
+        if not (math.isfinite(self.floor_tilt) and 0.0 <= self.floor_tilt < math.pi / 2.0):
+            raise ValueError(f'floor_tilt must be in [0, pi/2) rad, got {self.floor_tilt!r}')
+        if not math.isfinite(self.floor_tilt_direction):
+            raise ValueError('floor_tilt_direction must be a finite number [rad], got '
+                             f'{self.floor_tilt_direction!r}')
         if not self.total_mass > 4.0 * self.limb_mass:
             raise ValueError(f'total_mass {self.total_mass} kg must exceed 4 limbs of '
                              f'{self.limb_mass} kg (the hub has the rest)')
+
+
+def gravity(tp, g=GRAVITY):
+    """
+    Return the gravity vector [m/s^2] in the floor's frame for the floor tilt of ``tp``.
+
+    A floor sloping down by ``floor_tilt`` toward azimuth ``floor_tilt_direction`` is, in
+    its own frame, level floor under gravity tilted by that angle toward that azimuth.
+    """
+    a, d = tp.floor_tilt, tp.floor_tilt_direction
+    return (g * math.sin(a) * math.cos(d), g * math.sin(a) * math.sin(d), -g * math.cos(a))
 
 
 def hinge_angles(theta, phi, segments):
@@ -189,7 +212,8 @@ def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
                           for j in actuated)
     return f"""<mujoco model="tetrabot_twin">
 <compiler angle="radian" autolimits="true"/>
-<option timestep="{_f(tp.timestep)}" integrator="implicitfast" cone="elliptic"/>
+<option timestep="{_f(tp.timestep)}" gravity="{_f(*gravity(tp))}" integrator="implicitfast"
+  cone="elliptic"/>
 <visual><quality shadowsize="0" offsamples="0"/><global offwidth="640" offheight="480"/></visual>
 <default>
   <joint armature="{_f(tp.armature)}" range="{_f(-tp.hinge_range, tp.hinge_range)}"/>
