@@ -15,6 +15,14 @@ def positive_float(text):
     return value
 
 
+def positive_int(text):
+    """Return ``text`` as an integer >= 1 (an argparse type)."""
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'{text} is not an integer >= 1')
+    return value
+
+
 def non_negative_float(text):
     """Return ``text`` as a float >= 0 (an argparse type)."""
     value = float(text)

@@ -4,13 +4,16 @@
 The canonical gait (the gait generator's) makes 12 pressures each tick; they go
 through the regulator model into the twin, which runs faster than real time. Prints
 the net motion in the start frame (or ``--json``), and can write a video and a
-top view of the path.
+top view of the path. ``--randomize N`` runs the robustness study instead
+(docs/twin_study.md): every mode in N twins of sampled physics.
 """
 
 import json
 import math
+import os
+import sys
 
-from . import add_gait_command
+from . import add_gait_command, positive_int
 
 FIELDS = ('dx_m', 'dy_m', 'yaw_rad', 'speed_m_s', 'upright', 'saturated_ticks', 'rtf')
 
@@ -19,8 +22,8 @@ def add_arguments(p):
     """Add the options of ``twin``."""
     add_gait_command(p, rho=0.08)
     p.add_argument('--tau', type=float, help="gait period in ticks (default: the config's)")
-    p.add_argument('--seconds', type=float, default=10.0,
-                   help='simulated time of the command [s] (default 10)')
+    p.add_argument('--seconds', type=float,
+                   help='simulated time of the command [s] (default 10; 5 with --randomize)')
     p.add_argument('--scene', help='scene file (YAML boxes at poses; default: flat floor)')
     p.add_argument('--friction', type=float, help='sliding friction (default 1.0)')
     p.add_argument('--config', help='model parameter file (default: config/tetrabot.yaml)')
@@ -38,6 +41,17 @@ def add_arguments(p):
     p.add_argument('--sweep', metavar='PNG',
                    help='run forward, backward, turn_left and turn_right at rho 0.02 ... 0.12 m '
                         '(both pressure maps unless --pressure-map) and plot speed vs rho')
+    p.add_argument('--randomize', type=positive_int, metavar='N',
+                   help='the robustness study (docs/twin_study.md): sample the physics N '
+                        'times and run every mode at --rho and at rho_max on each sample')
+    p.add_argument('--seed', type=int, default=0,
+                   help='with --randomize: the seed of the samples (default 0)')
+    p.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
+                   help='with --randomize: processes to run the samples in (default: the '
+                        'CPU count); the results do not depend on it')
+    p.add_argument('--plot', metavar='PNG', default='twin_study.png',
+                   help='with --randomize: the picture of the speed and yaw rate '
+                        'distributions per mode (default twin_study.png)')
 
 
 def _setup(args):
@@ -56,6 +70,8 @@ def _setup(args):
     for name, value in (('rho-left', rho_left), ('rho-right', rho_right)):
         if not 0.0 <= value <= params.rho_max:
             raise ValueError(f'--{name} {value} is outside [0, rho_max = {params.rho_max}] m')
+    if args.seconds is None:
+        args.seconds = 5.0 if args.randomize else 10.0
     if not (math.isfinite(args.seconds) and args.seconds > 0.0):
         raise ValueError(f'--seconds must be > 0, got {args.seconds}')
     twin = TwinParams() if args.friction is None else TwinParams(friction=args.friction)
@@ -92,6 +108,8 @@ def run(args):
     from ...sim.video import VideoWriter
 
     params, twin_params, scene, command = _setup(args)
+    if args.randomize:
+        return _study(args, params)
     if args.topple:
         return _topple(args, params, twin_params, scene)
     if args.sweep:
@@ -211,3 +229,80 @@ def _sweep(args, params, twin_params, scene):
         print(json.dumps([{'pressure_map': m, 'mode': mode, 'rho_m': r, 'rate': v}
                           for (m, mode, r), v in rates.items()]))
     return 0
+
+
+def _study(args, params):
+    """Run the robustness study (``--randomize``): progress on stderr, the report, a plot."""
+    from ...sim.study import cases, report, run_study
+
+    for flag in ('friction', 'scene', 'topple', 'sweep', 'video', 'path'):
+        if getattr(args, flag):
+            raise ValueError(f'--randomize samples the physics on a flat floor; drop '
+                             f'--{flag}')
+    jobs = min(args.jobs, args.randomize * len(cases(args.rho, params.rho_max)))
+
+    def progress(done, total, i, case, motion):
+        print(f'[{done}/{total}] sample {i} {case.label:18s} {motion.speed(case.mode):+8.2f} '
+              f'mm/s {motion.yaw_rate:+7.3f} rad/s', file=sys.stderr, flush=True)
+
+    print(f'# {args.randomize} samples (seed {args.seed}) x every mode, {args.seconds:g} s '
+          f'each, {jobs} process(es)', file=sys.stderr, flush=True)
+    numbers = report(run_study(args.randomize, args.seed, params, args.rho, args.seconds,
+                               jobs=jobs, on_run=progress))
+    numbers['tau_ticks'] = params.gait_period_ticks
+    numbers['pressure_map'] = params.pressure_map
+    numbers['jobs'] = jobs
+    plot_study(numbers, args.plot)
+    if args.json:
+        print(json.dumps(numbers))
+        return 0
+    print(f'{"mode":18s} {"named way":>9s}  {"speed mm/s p10 p50 p90":>24s}  '
+          f'{"yaw rad/s p10 p50 p90":>24s}  {"drift mm/s p10 p50 p90":>24s}')
+    for case in numbers['cases']:
+        cells = ''.join('  ' + ''.join(f'{case[key][p]:+8.{digits}f}'
+                                       for p in ('p10', 'p50', 'p90'))
+                        for key, digits in (('speed_mm_s', 2), ('yaw_rate_rad_s', 3),
+                                            ('drift_mm_s', 2)))
+        print(f'{case["label"]:18s} {100 * case["fraction_named_way"]:8.0f}%{cells}')
+    timing = numbers['timing']
+    print(f'# {timing["runs"]} runs in {timing["wall_s"]:.1f} s wall; per run '
+          f'{timing["cpu_s_per_run"]:.2f} s CPU, {timing["wall_s_per_run"]:.2f} s wall; '
+          f'picture: {args.plot}')
+    return 0
+
+
+def plot_study(numbers, path):
+    """Write the speed and yaw rate of every run per mode of a study report (``--randomize``)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    cases = numbers['cases']
+    fig, axes = plt.subplots(1, 2, figsize=(10, 0.32 * len(cases) + 1.6), sharey=True)
+    rows = np.arange(len(cases))[::-1]
+    speed = 'speed along the named direction [mm/s] (turns, stop: translation)'
+    for ax, key, label in ((axes[0], 'speed_mm_s', speed),
+                           (axes[1], 'yaw_rate_rad_s', 'yaw rate [rad/s], + left')):
+        for row, (j, case) in zip(rows, enumerate(cases)):
+            runs = [s['runs'][j] for s in numbers['samples']]
+            values = np.array([r[key] for r in runs])
+            named = np.array([r['named_way'] for r in runs])
+            y = row + (np.linspace(-0.25, 0.25, len(runs)) if len(runs) > 1 else np.zeros(1))
+            ax.scatter(values[named], y[named], s=9, color='C2', alpha=0.7)
+            ax.scatter(values[~named], y[~named], s=12, color='C3', alpha=0.8, marker='x')
+            p = case[key]
+            ax.plot([p['p10'], p['p90']], [row, row], color='k', linewidth=1)
+            ax.plot(p['p50'], row, '|', color='k', markersize=12)
+        ax.axvline(0.0, color='k', linewidth=0.5)
+        ax.set_xlabel(label, fontsize=8)
+        ax.grid(True, axis='x', alpha=0.3)
+    axes[0].set_yticks(rows)
+    axes[0].set_yticklabels([f'{c["label"]} ({100 * c["fraction_named_way"]:.0f} %)'
+                             for c in cases], fontsize=8)
+    fig.suptitle(f'twin study: {numbers["n"]} samples (seed {numbers["seed"]}), '
+                 f'{numbers["seconds"]:g} s per run; green: the named way, red x: not; '
+                 'bar: p10-p90, tick: median', fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
