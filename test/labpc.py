@@ -4,7 +4,7 @@ The lab PC in tests: the package built with colcon, ``ros2`` and ``ros2 launch``
 On a ROS 2 Jazzy PC these come from apt; in a virtualenv from ``./run install``,
 which installs ros2cli, launch and launch_ros from ``../shared/lab-pc`` where that
 exists. Tests that need them skip without them, and fail under
-``TETRABOT_REQUIRE_ROS=1`` (``./run test``, CI). The workspace is built once per
+``TETRABOT_REQUIRE_ROS=1`` (CI; test/needs.py). The workspace is built once per
 session (test_package.py's colcon helpers); every command runs in the environment
 ``install/setup.sh`` gives, on the test's own ROS_DOMAIN_ID, and is tagged so that a
 ``/proc`` scan finds whatever it left running (ros2's daemon included).
@@ -20,7 +20,7 @@ import sys
 import time
 import uuid
 
-import pytest
+import needs
 from tetrabot_ros.tools import faults
 from tetrabot_ros.tools.graph import processes
 from tetrabot_ros.tools.graph.processes import wait_for
@@ -28,8 +28,6 @@ from tetrabot_ros.tools.graph.processes import wait_for
 PACKAGE = 'tetrabot_ros'
 #: What the harness adds to the ROS wheels: ros2cli and launch_ros (modules).
 MODULES = ('ros2cli', 'ros2launch', 'launch', 'launch_ros')
-HOW = ('./run install puts them into .venv where ../shared/lab-pc exists; on a lab PC '
-       'source /opt/ros/jazzy/setup.bash')
 
 _built = {}
 
@@ -42,10 +40,7 @@ def ros2_path():
     if found is None:
         missing.append('the ros2 command')
     if missing:
-        text = f'{", ".join(missing)} not installed ({HOW})'
-        if os.environ.get('TETRABOT_REQUIRE_ROS') == '1':
-            pytest.fail(f'TETRABOT_REQUIRE_ROS=1 but {text}', pytrace=False)
-        pytest.skip(text)
+        needs.missing('ROS', 'the ROS CLI and launch (' + ', '.join(missing) + ')')
     return found
 
 

@@ -15,7 +15,7 @@ the user's own that gets past PEP 668 by breaking the system packages. Only rosd
 pip may, with PIP_BREAK_SYSTEM_PACKAGES, and only where the README says so.
 
 Where ``../shared/lab-pc``, rosdep or an externally managed Python is missing these
-tests skip; with TETRABOT_REQUIRE_ROS=1 (./run test, CI) a missing snapshot or rosdep
+tests skip; with TETRABOT_REQUIRE_ROS=1 (CI; test/needs.py) a missing snapshot or rosdep
 fails them.
 """
 
@@ -27,6 +27,7 @@ import shlex
 import subprocess
 import sys
 
+import needs
 import pytest
 import yaml
 
@@ -44,13 +45,6 @@ pip install --user mcap mcap-ros2-support
 """
 _REFUSED = 'externally-managed-environment'
 _OPERATORS = {'&&', '||', ';', '|', '&'}
-
-
-def _required(what):
-    """Skip for want of ``what``, or fail where TETRABOT_REQUIRE_ROS=1 (CI) asks for it."""
-    if os.environ.get('TETRABOT_REQUIRE_ROS') == '1':
-        pytest.fail(f'TETRABOT_REQUIRE_ROS=1 but {what}')
-    pytest.skip(what)
 
 
 class Rosdep:
@@ -90,9 +84,10 @@ def _snapshot_sources():
 def rosdep_tool():
     """Check that the snapshot and rosdep are here (see the module docstring)."""
     if not (LAB_PC / 'rosdistro' / 'index-v4.yaml').is_file():
-        _required(f'the rosdistro snapshot {LAB_PC}/rosdistro is not here')
+        needs.missing('ROS', 'the rosdistro snapshot offline',
+                      'the lab-PC test harness beside the checkout, as CI has it')
     if importlib.util.find_spec('rosdep2') is None:
-        _required(f'rosdep is not installed for {sys.executable} (it is in .[test])')
+        needs.missing('ROS', 'rosdep', 'pip install -e ".[test]"')
 
 
 @pytest.fixture(scope='module')

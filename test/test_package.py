@@ -23,6 +23,7 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ElementTree
 
+import needs
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -166,10 +167,9 @@ def _setup_sh_env(install_base, base_env):
 
 
 def _require(module):
-    """Import check for ROS modules: required under ./run test, optional elsewhere."""
-    if os.environ.get('TETRABOT_REQUIRE_ROS') == '1' or importlib.util.find_spec(module):
-        return
-    pytest.skip(f'{module} is not installed here (no ROS wheels)')
+    """Import check for ROS modules: required in CI, optional elsewhere (test/needs.py)."""
+    if importlib.util.find_spec(module) is None:
+        needs.missing('ROS', module, 'pip install -e ".[ros]" (the ROS 2 wheels)')
 
 
 class Workspace:

@@ -3,11 +3,10 @@ operator_console in a real headless Chromium, on the mock graph over real DDS.
 
 Chromium and chromedriver come from Debian's packages (``chromium``, ``chromium-driver``;
 .ci/run installs them). Without them the browser tests skip, unless
-TETRABOT_REQUIRE_BROWSER=1 (CI), which turns the skip into a failure.
+TETRABOT_REQUIRE_BROWSER=1 (CI; test/needs.py), which turns the skip into a failure.
 """
 
 import json
-import os
 from pathlib import Path
 import re
 import shutil
@@ -17,6 +16,7 @@ import urllib.error
 import urllib.request
 
 from conftest import wait_for
+import needs
 import pytest
 
 pytest.importorskip('rclpy')
@@ -41,10 +41,7 @@ def browser_or_skip():
     except ImportError:
         missing.append('selenium (pip)')
     if missing:
-        message = f'no headless browser: install {", ".join(missing)}'
-        if os.environ.get('TETRABOT_REQUIRE_BROWSER') == '1':
-            pytest.fail(message + ' (TETRABOT_REQUIRE_BROWSER=1)')
-        pytest.skip(message)
+        needs.missing('BROWSER', 'a headless browser (' + ', '.join(missing) + ')')
     return chromium, driver
 
 

@@ -2,6 +2,7 @@
 
 import math
 
+import needs
 import pytest
 
 pytest.importorskip('rclpy')
@@ -30,10 +31,13 @@ def test_odometry_and_transform_are_built_from_the_same_pose():
 
 
 def test_the_transform_fits_a_tf_message_where_tf2_msgs_is_installed():
-    tf2_msgs = pytest.importorskip('tf2_msgs.msg', reason='no tf2_msgs wheel on PyPI; apt has it')
+    try:
+        import tf2_msgs.msg
+    except ImportError:
+        needs.missing('ROS', 'tf2_msgs (no PyPI wheel)')
     from builtin_interfaces.msg import Time
     from tetrabot_ros.ros.twin import ground_truth
 
     _, tf = ground_truth(Time(), ('odom', 'base_link'), (0, 0, 0), (1, 0, 0, 0), (0, 0, 0),
                          (0, 0, 0))
-    assert tf2_msgs.TFMessage(transforms=[tf]).transforms[0].child_frame_id == 'base_link'
+    assert tf2_msgs.msg.TFMessage(transforms=[tf]).transforms[0].child_frame_id == 'base_link'
