@@ -16,6 +16,13 @@ DATA = ROOT / 'test' / 'data'
 #: Fixtures that put a test on DDS: a test that uses one must carry the ``ros`` marker.
 ROS_FIXTURES = frozenset({'ros_env', 'start_node', 'ros_node'})
 
+# A suite started as a background job of a non-interactive shell (`./run test &`, nohup,
+# a CI runner without a terminal) inherits SIGINT ignored, and so would every child it
+# starts: Python's own handler here, so children start with SIGINT's default as from a
+# terminal (a handler, unlike SIG_IGN, is reset by exec).
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+
 # MuJoCo picks its GL backend when first imported (test modules import it at collection):
 # headless EGL, as tetrabot_ros.sim.twin.import_mujoco sets it, for tests that render.
 os.environ.setdefault('MUJOCO_GL', 'egl')
@@ -45,6 +52,19 @@ def pytest_collection_modifyitems(config, items):
         for item in items:
             if item.get_closest_marker('ros') is not None:
                 item.add_marker(skip)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """End with what was not checked here, grouped by the reason (test/needs.py says how)."""
+    reasons = {}
+    for report in terminalreporter.stats.get('skipped', ()):
+        if isinstance(report.longrepr, tuple):
+            reason = report.longrepr[2].removeprefix('Skipped: ')
+            reasons[reason] = reasons.get(reason, 0) + 1
+    if reasons:
+        terminalreporter.section('not checked here')
+        for reason, count in sorted(reasons.items(), key=lambda kv: -kv[1]):
+            terminalreporter.line(f'{count:4d} skipped: {reason}')
 
 
 def executable(name):

@@ -129,24 +129,45 @@ def driving(out):
     return len(pa) > 0 and bool(np.abs(pa[-1] / PA_PER_BAR - 0.5).max() > 0.05)
 
 
+#: ``bash -c`` runs "$@" as a background job, as ``tetrabot demo &`` in a script: without
+#: job control the job starts with SIGINT (and SIGQUIT) ignored. Its pid goes to "$0".
+BACKGROUND_JOB = '"$@" & echo $! > "$0"; wait'
+
+
 @pytest.fixture
 def demo(tmp_path):
-    """Start ``tetrabot demo --no-depth --backend mock`` until it drives; reap it at teardown."""
+    """
+    Start ``tetrabot demo --no-depth --backend mock`` until it drives; reap it at teardown.
+
+    Return (the demo's process, its folder, its graph). ``background=True`` starts it as a
+    background job of a non-interactive shell; the process is then a psutil.Process.
+    """
     out = tmp_path / 'demo'
     started = []
 
-    def _start(env):
+    def _start(env, background=False):
         argv = [executable('tetrabot'), 'demo', '--out', str(out), '--no-depth',
                 '--backend', 'mock', '--seconds', '60']
+        pidfile = tmp_path / 'demo.pid'
+        if background:
+            argv = ['bash', '-c', BACKGROUND_JOB, str(pidfile), *argv]
         proc = processes.start(argv, log=tmp_path / 'demo.log', env=env)
         started.append(proc)
-        assert wait_for(lambda: proc.poll() is not None or (
+        if background:
+            assert wait_for(lambda: pidfile.exists() and pidfile.read_text().strip(), 20)
+            proc = psutil.Process(int(pidfile.read_text()))
+        own = [p.pid for p in started] + [proc.pid]
+
+        def ended():
+            return not proc.is_running() if background else proc.poll() is not None
+
+        assert wait_for(lambda: ended() or (
             (out / 'logs' / 'daq_joystick.log').exists()
-            and (out / 'regulator_writes.csv').exists() and len(graph_of(out, [proc.pid])) >= 6),
+            and (out / 'regulator_writes.csv').exists() and len(graph_of(out, own)) >= 6),
             60), (tmp_path / 'demo.log').read_text()
-        assert proc.poll() is None, (tmp_path / 'demo.log').read_text()
+        assert not ended(), (tmp_path / 'demo.log').read_text()
         assert wait_for(lambda: driving(out), 30)   # past the session's opening stop
-        return proc, out, graph_of(out, [proc.pid])
+        return proc, out, graph_of(out, own)
 
     yield _start
     processes.stop_processes(started, timeout=20)
@@ -188,6 +209,25 @@ def test_a_signal_stops_the_whole_graph_safe(demo, ros_env, tmp_path, sig):
     if sig == signal.SIGINT:
         domain = int(log.split('(ROS_DOMAIN_ID ')[1].split(')')[0])
         assert 1 <= domain <= 100, log
+
+
+@linux
+@pytest.mark.parametrize('sig', ['SIGINT', 'SIGTERM'])
+def test_a_demo_started_as_a_background_job_stops_safe(demo, ros_env, tmp_path, sig):
+    """Started with SIGINT ignored (``tetrabot demo &`` in a script), it still stops in order."""
+    sig = getattr(signal, sig)
+    job, out, graph = demo(ros_env, background=True)
+    if sig == signal.SIGINT:
+        os.killpg(os.getpgid(job.pid), sig)   # the shell's process group, the demo in it
+    else:
+        job.send_signal(sig)
+    job.wait(timeout=60)
+    assert wait_for(lambda: not graph_of(out), 5), [p.info['cmdline'] for p in graph_of(out)]
+    assert not [p for p in graph if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
+    assert_safe_and_closed(out)
+    log = (tmp_path / 'demo.log').read_text()
+    assert 'Traceback' not in log, log
+    assert f'interrupted by {signal.Signals(sig).name} after ' in log, log
 
 
 @linux

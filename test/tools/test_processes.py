@@ -59,6 +59,23 @@ def test_stop_sigints_then_kills_what_ignores_it():
     assert stubborn.returncode == -signal.SIGKILL     # ignored the SIGINT, so killed
 
 
+def test_a_child_starts_with_the_default_stop_signals_whatever_we_inherited(tmp_path):
+    """A background job of a shell has SIGINT ignored; its children must not inherit that."""
+    report = ('import signal\n'
+              'for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):\n'
+              '    ignored = signal.getsignal(s) is signal.SIG_IGN\n'
+              '    print(s.name, "ignored" if ignored else "default")\n')
+    previous = {s: signal.signal(s, signal.SIG_IGN) for s in processes.STOP_SIGNALS}
+    try:
+        proc = processes.start([sys.executable, '-c', report], log=tmp_path / 'child.log')
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+    assert proc.wait(timeout=20) == 0
+    assert (tmp_path / 'child.log').read_text().splitlines() == [
+        'SIGINT default', 'SIGTERM default', 'SIGHUP default']
+
+
 def test_start_logs_in_a_session_of_its_own(tmp_path):
     proc = processes.start([sys.executable, '-c', 'import os; print("pid", os.getpid())'],
                            log=tmp_path / 'child.log')

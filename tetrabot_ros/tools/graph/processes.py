@@ -3,7 +3,8 @@ Our child processes: started, stopped, and never left behind (no rclpy).
 
 :func:`start` is the one way to start a child: in a session of its own (a
 terminal's Ctrl-C or hang-up reaches only us, and we stop the child in order),
-its output in a log, and on Linux with a parent-death signal
+its output in a log, SIGINT, SIGTERM and SIGHUP at their defaults whatever we
+inherited, and on Linux with a parent-death signal
 (``prctl(PR_SET_PDEATHSIG)``): it gets ``PARENT_DEATH_SIGNAL`` when the thread
 that started it ends, so when we die, even by SIGKILL. Start children from the
 main thread. :func:`stop_processes` SIGINTs children (nodes write their safe
@@ -66,22 +67,27 @@ def _prctl():
     return prctl
 
 
-def _parent_death_hook():
+def _child_hook():
     """
-    Return the preexec_fn that sets the parent-death signal in the child, or None.
+    Return the preexec_fn that readies a child between fork and exec.
 
-    Resolved here, in the parent, so that the child between fork and exec only makes
-    the call. Should we die before the call, the child exits at once.
+    The stop signals get their default disposition: a shell starts a background job
+    with SIGINT ignored, exec keeps an ignored signal ignored, and Python leaves it so,
+    so a child of such a parent would ignore our SIGINT and be killed at the deadline
+    instead of writing its safe state. On Linux it also sets the parent-death signal,
+    resolved here in the parent so that the child only makes the call; should we die
+    before the call, the child exits at once.
     """
     prctl = _prctl()
-    if prctl is None:
-        return None
     parent, sig = os.getpid(), int(PARENT_DEATH_SIGNAL)
 
     def hook():
-        prctl(_PR_SET_PDEATHSIG, sig, 0, 0, 0)
-        if os.getppid() != parent:
-            os._exit(128 + sig)
+        for stop in STOP_SIGNALS:
+            signal.signal(stop, signal.SIG_DFL)
+        if prctl is not None:
+            prctl(_PR_SET_PDEATHSIG, sig, 0, 0, 0)
+            if os.getppid() != parent:
+                os._exit(128 + sig)
     return hook
 
 
@@ -97,7 +103,7 @@ def start(argv, log=None, env=None):
     try:
         return subprocess.Popen(argv, env=env, stdin=subprocess.DEVNULL, stdout=out,
                                 stderr=subprocess.STDOUT, start_new_session=True,
-                                preexec_fn=_parent_death_hook())
+                                preexec_fn=_child_hook())
     finally:
         if log is not None:
             out.close()   # the child has its own descriptor
