@@ -1,8 +1,8 @@
 """
 Regression bags (test/data/make_regression_bags.py): offline exactly, live within tolerances.
 
-* offline: ``run_offline(demo_joy)`` equals ``demo_expected`` (bit for bit with the numpy
-  that made it, else within 1e-12 relative), which shows every gait and the remap;
+* offline: ``run_offline(demo_joy)`` equals ``demo_expected`` within ACROSS_MACHINES,
+  which shows every gait and the remap;
 * the stored live run (``demo_live``, the demo graph over DDS) and a fresh live run of
   the nodes fed by ``tetrabot replay`` are within the tolerances of compare_live;
 * perturbed parameters fail both comparisons;
@@ -17,7 +17,7 @@ import subprocess
 from conftest import CONFIG, executable
 import numpy as np
 import pytest
-from tetrabot_ros.bag import open_bag, read_metadata_yaml
+from tetrabot_ros.bag import open_bag
 from tetrabot_ros.interfaces import STATE_NAMES
 from tetrabot_ros.model.pressure import PA_PER_BAR
 from tetrabot_ros.tools import offline
@@ -55,20 +55,20 @@ def perturbed(config, **model):
     return dataclasses.replace(config, model=dataclasses.replace(config.model, **model))
 
 
-def exact_tolerance():
-    """
-    Return (rtol, atol): 0 (bit-exact) with the numpy that made demo_expected, else 1e-12, 1e-9.
-
-    Another numpy rounds some last bits otherwise; the common-mode shift subtracts
-    pressures of 1e5 Pa, so a muscle near 0 Pa keeps an absolute error near 1e-11 Pa.
-    """
-    info = read_metadata_yaml(DATA / 'demo_expected' / 'metadata.yaml')
-    made_with = (info.get('custom_data') or {}).get('numpy')
-    return (0.0, 0.0) if made_with == np.__version__ else (1e-12, 1e-9)
+#: (rtol, atol) between a run here and ``demo_expected``, made on another machine. IEEE
+#: arithmetic (+ - * / sqrt, clip) rounds alike everywhere; numpy's sin, cos, arctan2 pick
+#: SIMD kernels by the CPU (AVX-512, AVX2, baseline) and differ by a few units in the last
+#: place (ulp, 2.2e-16 relative). Nothing downstream amplifies them (rate limits and clips
+#: are continuous), so a value is off by a few ulp of itself: rtol 1e-12 leaves a margin
+#: of over 1000 (measured: 1.1e-15 on limb_states). The common-mode shift subtracts
+#: pressures up to 3e5 Pa (ulp 5.8e-11 Pa), so a muscle near 0 Pa keeps their absolute
+#: error: 1.6e-10 Pa measured with numpy held to its baseline kernels; atol 1e-8 Pa.
+#: A real change (a gain 1e-6 off, an offset of 1e-9 bar = 1e-4 Pa) is far outside both.
+ACROSS_MACHINES = (1e-12, 1e-8)
 
 
 def test_offline_equals_the_stored_expectation(outputs, expected):
-    assert offline.compare_outputs(outputs, expected, *exact_tolerance()) == []
+    assert offline.compare_outputs(outputs, expected, *ACROSS_MACHINES) == []
     assert len(outputs.ticks_ns) > 2000 and len(outputs.commands) > 1000
 
 
@@ -111,8 +111,8 @@ def test_expectation_shows_every_gait_and_the_remap(expected, config):
         orientation = int(expected.column('orientation')[a])
         steady = offline.steady_pressures(config.model, command, orientation,
                                           expected.ticks_ns[a:b])
-        assert np.allclose(steady, expected.pressure_pa[a:b], rtol=1e-12,
-                           atol=exact_tolerance()[1])
+        rtol, atol = ACROSS_MACHINES
+        assert np.allclose(steady, expected.pressure_pa[a:b], rtol=rtol, atol=atol)
     # at the end the gait is stopped: every muscle at the pre-pressure
     assert np.all(expected.pressure_pa[-1] == config.model.pressure_offset_bar * PA_PER_BAR)
 
@@ -156,15 +156,16 @@ def test_ticks_pair_by_publish_time_when_topics_start_and_stop_apart(tmp_path, e
                                     {'pressure_gain_bar_per_m': 81.0}])
 def test_a_perturbation_fails_both_comparisons(joys, config, expected, change):
     changed = offline.run_offline(joys, perturbed(config, **change))
-    assert offline.compare_outputs(changed, expected, rtol=1e-12)
+    assert offline.compare_outputs(changed, expected, *ACROSS_MACHINES)
     assert offline.compare_live(changed, expected, config.model)
 
 
 @pytest.mark.parametrize('change', [{'max_step_bar': 0.05}, {'rho_rate': 0.2001},
-                                    {'pressure_offset_bar': 0.5 + 1e-9}])
-def test_a_small_perturbation_fails_the_exact_comparison(joys, config, expected, change):
+                                    {'pressure_offset_bar': 0.5 + 1e-9},
+                                    {'pressure_gain_bar_per_m': 80.0 * (1 + 1e-6)}])
+def test_a_small_perturbation_fails_the_offline_comparison(joys, config, expected, change):
     changed = offline.run_offline(joys, perturbed(config, **change))
-    assert offline.compare_outputs(changed, expected, rtol=1e-12)
+    assert offline.compare_outputs(changed, expected, *ACROSS_MACHINES)
 
 
 def test_mapper_perturbation_fails(joys, config, expected):
@@ -179,7 +180,7 @@ def test_cli_writes_the_expected_bag(tmp_path, expected):
 
     assert main(['offline', str(DATA / 'demo_joy'), '-o', str(tmp_path / 'out')]) == 0
     written = offline.read_outputs(tmp_path / 'out', NAMESPACE)
-    assert offline.compare_outputs(written, expected, *exact_tolerance()) == []
+    assert offline.compare_outputs(written, expected, *ACROSS_MACHINES) == []
 
 
 def test_data_files_are_small():
