@@ -18,10 +18,12 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.slow
 @pytest.mark.parametrize('layer', ['model', 'core'])
-def test_mypy_strict_finds_no_error(layer, request):
+def test_mypy_strict_finds_no_error(layer, request, tmp_path_factory):
     if importlib.util.find_spec('mypy') is None:
         pytest.skip('mypy is not installed (pip install -e ".[test]")')
-    cache = request.config.cache.mkdir('mypy')
+    # pytest's cache keeps mypy's warm between runs; without it (-p no:cacheprovider) a temp
+    cache = (request.config.cache.mkdir('mypy') if hasattr(request.config, 'cache')
+             else tmp_path_factory.mktemp('mypy'))
     result = subprocess.run(
         [sys.executable, '-m', 'mypy', '--strict', '--no-color-output', '--cache-dir',
          str(cache), f'tetrabot_ros/{layer}'],
