@@ -237,8 +237,8 @@ def _study(args, params):
 
     for flag in ('friction', 'scene', 'topple', 'sweep', 'video', 'path'):
         if getattr(args, flag):
-            raise ValueError(f'--randomize samples the physics on a flat floor; drop '
-                             f'--{flag}')
+            raise ValueError(f'--randomize runs its own twins (friction sampled, no scene, '
+                             f'no video or path); drop --{flag}')
     jobs = min(args.jobs, args.randomize * len(cases(args.rho, params.rho_max)))
 
     def progress(done, total, i, case, motion):
