@@ -12,6 +12,7 @@
     max_pressure_bar: 3.0
     slew_rate_bar_per_s: 10.0     # per channel
     command_timeout: 0.5          # s; older commands -> ramp to the safe pressure, ERROR
+    clock_timeout: 1.0            # s, wall; use_sim_time: /clock still this long -> wall clock
     safe_pressure_bar: 0.5        # the paper's pre-pressure; 0.0 vents
     max_write_errors: 5           # consecutive failed writes = backend lost (exit 1)
     diagnostics_rate_hz: 1.0

@@ -1,7 +1,7 @@
 """
 Teleop graph: joystick, joystick_mapper, gait_generator, pressure driver, markers, depth.
 
-ros2 launch tetrabot_ros teleop.launch.py [namespace:=robot1] [use_sim_time:=false]
+ros2 launch tetrabot_ros teleop.launch.py [namespace:=robot1] [use_sim_time:=auto]
     [joy:=true] [daq_joystick:=false] [driver:=true] [backend:=mock] [markers:=true]
     [depth:=false] [console:=false] [twin:=false] [teleop_config:=teleop.yaml]
     [mock.fault:=link_lost mock.fault_after:=N]
@@ -10,6 +10,8 @@ ros2 launch tetrabot_ros teleop.launch.py [namespace:=robot1] [use_sim_time:=fal
 The nodes and their parameter files come from tetrabot_ros.tools.graph, the same table
 ``tetrabot demo`` uses: every node loads config/tetrabot.yaml (the model) and then
 its own file; with daq_joystick:=true the mapper also loads config/daq_console.yaml.
+use_sim_time:=auto (the default) is true where the twin runs (backend:=sim or twin:=true):
+every node, joy_node too, then follows the twin's /clock.
 """
 
 import os
@@ -28,7 +30,8 @@ PACKAGE = 'tetrabot_ros'
 #: (name, default, description) of the launch arguments.
 ARGUMENTS = (
     ('namespace', '', 'namespace of the whole graph, e.g. robot1'),
-    ('use_sim_time', 'false', 'every node follows /clock'),
+    ('use_sim_time', 'auto', 'every node follows /clock: true, false or auto (true where the '
+                             'twin runs)'),
     ('joy', 'true', "start the joy package's joy_node (a USB gamepad)"),
     ('joy_device', '0', 'joy_node device_id'),
     ('daq_joystick', 'false', "start daq_joystick (the console's trimpot joystick)"),
@@ -83,19 +86,25 @@ def _tetrabot_nodes(context):
     return nodes
 
 
-def generate_launch_description():
-    """Return the launch arguments and the graph, grouped in one namespace."""
-    arguments = [DeclareLaunchArgument(name, default_value=default, description=text)
-                 for name, default, text in ARGUMENTS]
+def _graph(context):
+    """Return use_sim_time (auto: where the twin runs), joy_node and the graph's nodes."""
+    switches = {name: _is_true(context, name) for name in graph.SWITCHES}
+    sim_time = graph.sim_time(switches, LaunchConfiguration('backend').perform(context),
+                              LaunchConfiguration('use_sim_time').perform(context))
     joy = Node(package='joy', executable='joy_node', name='joy_node',
                parameters=[{'device_id': LaunchConfiguration('joy_device'),
                             # repeat a held stick: joystick_mapper stops after joy_timeout
                             'autorepeat_rate': 20.0}],
                condition=IfCondition(LaunchConfiguration('joy')), output='screen')
+    return [SetParameter(name='use_sim_time', value=sim_time), joy] + _tetrabot_nodes(context)
+
+
+def generate_launch_description():
+    """Return the launch arguments and the graph, grouped in one namespace."""
+    arguments = [DeclareLaunchArgument(name, default_value=default, description=text)
+                 for name, default, text in ARGUMENTS]
     group = GroupAction([
         PushRosNamespace(LaunchConfiguration('namespace')),
-        SetParameter(name='use_sim_time', value=LaunchConfiguration('use_sim_time')),
-        joy,
-        OpaqueFunction(function=_tetrabot_nodes),
+        OpaqueFunction(function=_graph),
     ])
     return LaunchDescription(arguments + [group])

@@ -6,8 +6,8 @@ from hypothesis import given, settings, strategies as st
 import numpy as np
 import pytest
 
-from tetrabot_ros.core.safety import (DropCounter, Limits, Refused, SlewLimiter, State, Supervisor,
-                                      TrackingMonitor, validate)
+from tetrabot_ros.core.safety import (DropCounter, Limits, Refused, SafetyClock, SlewLimiter,
+                                      State, Supervisor, TrackingMonitor, validate)
 
 LIMITS = Limits(min_pa=0.0, max_pa=3e5, slew_pa_per_s=10e5, command_timeout_s=0.5,
                 safe_pa=0.5e5)
@@ -231,3 +231,46 @@ def test_fuzz_outputs_stay_finite_in_range_and_slew_limited(sequence):
         else:
             assert (np.abs(out - last) <= LIMITS.slew_pa_per_s * (now - last_t) + 1e-6).all()
         last, last_t = out, now
+
+
+def test_safety_clock_follows_a_slow_sim_clock_not_the_wall():
+    clock = SafetyClock(stall_s=1.0)
+    assert clock.now(5.0, 100.0) == 5.0
+    for k in range(1, 101):                      # sim time at 0.5x real time, 10 ms steps
+        t = clock.now(5.0 + 0.005 * k, 100.0 + 0.01 * k)
+    assert t == pytest.approx(5.5) and not clock.stalled(101.0)
+
+
+def test_a_stalled_clock_lets_the_wall_clock_expire_the_command():
+    clock, sup = SafetyClock(stall_s=1.0), Supervisor(LIMITS, 0.0)
+    now = clock.now(10.0, 0.0)
+    assert sup.command(np.full(12, 2e5), now) and not clock.started
+    assert clock.now(10.0, 0.9) == 10.0 and not clock.stalled(0.9)   # within the grace
+    assert clock.now(10.0, 1.2) == pytest.approx(10.2) and clock.stalled(1.2)
+    now = clock.now(10.0, 1.6)
+    assert now == pytest.approx(10.6)
+    sup.step(now)
+    assert sup.state is State.STALE                                 # 0.6 s > the 0.5 s timeout
+    assert clock.still_for(1.6) == pytest.approx(1.6)
+    assert clock.now(10.01, 1.7) == pytest.approx(10.61)            # moving again: follows it
+    assert not clock.stalled(1.7) and clock.started
+
+
+def test_the_safety_clock_never_goes_back():
+    clock = SafetyClock(stall_s=0.5)
+    clock.now(30.0, 0.0)
+    assert clock.now(0.0, 0.1) == 30.0                              # the twin restarted at 0
+    assert clock.now(0.2, 0.2) == pytest.approx(30.2)
+    assert clock.now(0.2, 0.1) == pytest.approx(30.2)               # an older wall reading
+    with pytest.raises(ValueError):
+        SafetyClock(stall_s=0.0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 100), st.floats(0, 1)), min_size=1, max_size=30))
+def test_the_safety_clock_is_monotonic(readings):
+    clock, wall, times = SafetyClock(stall_s=0.3), 0.0, []
+    for c, dw in readings:
+        wall += dw
+        times.append(clock.now(c, wall))
+    assert all(b >= a for a, b in zip(times, times[1:]))

@@ -188,6 +188,53 @@ def test_stale_commands_ramp_to_safe_with_error_until_fresh(start_node, ros_node
     assert probe.spin_until(lambda: probe.status.level == OK)
 
 
+class SimClock:
+    """The test's /clock: ``factor`` simulated seconds per wall second, on a wall timer."""
+
+    def __init__(self, node, factor):
+        from rclpy.clock import Clock, ClockType
+        from rosgraph_msgs.msg import Clock as ClockMsg
+
+        self.t, self.factor, self.msg = 100.0, factor, ClockMsg
+        self.pub = node.create_publisher(ClockMsg, '/clock', 10)
+        self.timer = node.create_timer(0.01, self._tick,
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _tick(self):
+        self.t += 0.01 * self.factor
+        msg = self.msg()
+        msg.clock.sec, msg.clock.nanosec = int(self.t), int(self.t % 1 * 1e9)
+        self.pub.publish(msg)
+
+
+@pytest.mark.slow
+def test_on_sim_time_commands_age_in_sim_seconds_and_a_stalled_clock_expires_them(
+        start_node, ros_node, tmp_path):
+    """A /clock at 0.25x real time stretches the timeout 4x; a /clock that stops ends it."""
+    clock = SimClock(ros_node, 0.25)
+    proc, record = start_driver(start_node, tmp_path, use_sim_time=True, command_timeout=0.3,
+                                clock_timeout=0.5, slew_rate_bar_per_s=5.0)
+    probe = Probe(ros_node, proc)
+    high = [2e5] * 12
+    assert probe.hold(high, lambda: last_row(record) == high and
+                      probe.value('state') == 'active'), proc.output()
+    assert probe.value('clock') == '/clock (simulated time)'
+    sent = time.monotonic()
+    assert probe.spin_until(lambda: probe.value('state') == 'stale', timeout=10), proc.output()
+    assert time.monotonic() - sent > 0.9          # 0.3 s of sim time: 1.2 s of wall time
+    assert probe.hold(high, lambda: last_row(record) == high and
+                      probe.value('state') == 'active'), proc.output()
+    clock.timer.cancel()                          # the twin hangs: /clock stops
+    stopped = time.monotonic()
+    assert probe.spin_until(lambda: last_row(record) == [SAFE] * 12, timeout=10), proc.output()
+    assert 0.7 < time.monotonic() - stopped < 5.0  # clock_timeout 0.5 s + 0.3 s + the ramp
+    rec = read_record(record)
+    assert_slew_limited(rec, 5e5)                 # ramped on the wall clock, slew kept
+    assert probe.spin_until(lambda: 'still for' in probe.value('clock'))
+    assert probe.value('state') == 'stale' and probe.status.level == ERROR
+    assert '/clock stood still for ' in proc.output()
+
+
 @pytest.mark.slow
 def test_estop_latches_safe_until_explicit_reset(start_node, ros_node, tmp_path):
     proc, record = start_driver(start_node, tmp_path)

@@ -15,8 +15,10 @@ time. The :class:`Supervisor` turns commands into the setpoints to write:
   and a vent must be immediate); an e-stop latches until :meth:`Supervisor.reset`,
   after which only a command received after the reset moves the outputs.
 
-:class:`TrackingMonitor` flags regulators that do not follow their setpoints and
-:class:`DropCounter` counts commands that were sent but never arrived.
+:class:`TrackingMonitor` flags regulators that do not follow their setpoints,
+:class:`DropCounter` counts commands that were sent but never arrived, and
+:class:`SafetyClock` is the supervisor's ``now`` on simulated time: the node's clock
+(the twin's ``/clock``) while it runs, the wall clock once it stalls.
 """
 
 from __future__ import annotations
@@ -265,3 +267,50 @@ class DropCounter:
             else:
                 self.dropped += seq - self._last - 1
         self._last = seq
+
+
+class SafetyClock:
+    """
+    The supervisor's time: the node's clock while it moves, the wall clock once it stalls.
+
+    On simulated time (``use_sim_time``, the twin's ``/clock``) the command timeout and
+    the slew limit follow the simulated time, as the twin's physics does: a twin slower
+    than real time does not make the gait's commands stale. A clock that stops moving
+    for more than ``stall_s`` of wall time (the twin hung, or its ``/clock`` no longer
+    arrives) must not hold the last command for ever, the driver still writing it to
+    the twin's regulators: from then on this time advances with the wall clock, so the
+    command timeout expires and the slew limiter ramps to the safe pressure as on wall
+    time. It follows the clock again as soon as that moves. It never goes back: a clock
+    that jumps back (a restarted twin) moves it on from there. With ``clock_s`` the wall
+    clock itself (no simulated time) it is the wall clock.
+    """
+
+    def __init__(self, stall_s: float) -> None:
+        if not (0 < stall_s < math.inf):
+            raise ValueError('the clock timeout must be finite and > 0')
+        self.stall_s = stall_s
+        self.t: Optional[float] = None
+        self.started = False     # whether the clock moved since the first reading
+        self._clock = self._wall = self._moved = 0.0
+
+    def now(self, clock_s: float, wall_s: float) -> float:
+        """Return the time [s] at clock time ``clock_s`` and wall (monotonic) time ``wall_s``."""
+        if self.t is None:
+            self.t, self._clock, self._wall, self._moved = clock_s, clock_s, wall_s, wall_s
+            return self.t
+        if clock_s != self._clock:
+            self.t += max(clock_s - self._clock, 0.0)
+            self._clock, self._moved, self.started = clock_s, wall_s, True
+        else:
+            counts_from = max(self._wall, self._moved + self.stall_s)
+            self.t += max(wall_s - counts_from, 0.0)
+        self._wall = max(self._wall, wall_s)
+        return self.t
+
+    def stalled(self, wall_s: float) -> bool:
+        """Return whether the clock has stood still for more than ``stall_s`` at ``wall_s``."""
+        return self.t is not None and wall_s - self._moved > self.stall_s
+
+    def still_for(self, wall_s: float) -> float:
+        """Return the wall seconds since the clock last moved (0 before the first reading)."""
+        return 0.0 if self.t is None else max(wall_s - self._moved, 0.0)

@@ -80,11 +80,14 @@ class Recorder:
     Subscribes (raw) to the topics that match and writes every message to a BagWriter.
 
     A message is written if rmw received it before the stop (``stop.time_ns``): its
-    log time is its receive time, so the bag ends at the signal.
+    log time is its receive time, so the bag ends at the signal. With ``clock`` (the
+    node's clock on ``use_sim_time``, as ``ros2 bag record --use-sim-time``) its log and
+    publish times are that clock's time at its arrival: the bag is on simulated time.
     """
 
     def __init__(self, node, writer, topics=(), regex='', exclude_regex='',
-                 include_hidden=False, stop=None, exclude_topics=(), qos_overrides=None):
+                 include_hidden=False, stop=None, exclude_topics=(), qos_overrides=None,
+                 clock=None):
         from rclpy.expand_topic_name import expand_topic_name
 
         from tetrabot_ros.bag.selection import TopicSelection
@@ -94,6 +97,7 @@ class Recorder:
 
         self.node = node
         self.writer = writer
+        self.clock = clock
         self.stop = stop if stop is not None else StopSignal()
         self.dropped = 0
         self.selection = TopicSelection(expand(topics), regex, exclude_regex,
@@ -157,6 +161,10 @@ class Recorder:
         if stop_ns is not None and log_time > stop_ns:
             self.dropped += 1
             return False
+        if self.clock is not None:
+            log_time = self.clock.now().nanoseconds
+            self.writer.write(topic, data, log_time, log_time)
+            return True
         self.writer.write(topic, data, log_time, info.get('source_timestamp') or log_time)
         return True
 
@@ -224,10 +232,13 @@ def _record(args, writer, stop, overrides):
     import threading
 
     failed = []
-    with session('tetrabot_recorder', args=['tetrabot_record']) as (node, executor):
+    sim_time = getattr(args, 'use_sim_time', False)
+    with session('tetrabot_recorder', args=['tetrabot_record'], sim_time=sim_time) as (
+            node, executor):
         recorder = Recorder(node, writer, args.topics, args.regex, args.exclude_regex,
                             args.include_hidden_topics, stop=stop,
-                            exclude_topics=args.exclude_topics, qos_overrides=overrides)
+                            exclude_topics=args.exclude_topics, qos_overrides=overrides,
+                            clock=node.get_clock() if sim_time else None)
         try:
             node.create_timer(max(args.polling_interval, 1) / 1000.0, recorder.discover)
             if args.flush_interval > 0:

@@ -9,7 +9,9 @@ published for it (joystick_mapper's joy_timeout then stops the robot) and a
 warning is logged at most once a second. /diagnostics (diagnostic_msgs) carries
 one status per trimpot: ERROR with the raw voltage while refused, OK again once
 samples are valid. With start_after_subscribers N, nothing is published until joy has
-N subscribers; the source's clock (a mock session's time) starts then. source: nidaqmx
+N subscribers; the source's clock (a mock session's time) starts then. The session's
+time is the node's clock: with use_sim_time (the twin's /clock) a session plays in
+simulated seconds, its gaits lasting as long in the twin as the file says. source: nidaqmx
 reads the card (PCI-6221 Dev1/ai0:1 and a digital line); mock plays mock.pattern or
 mock.file (CSV t,vx,vy,switch).
 Parameters: config/daq_joystick.yaml.
@@ -18,7 +20,6 @@ usage: daq_joystick [--ros-args --params-file config/daq_joystick.yaml -p source
 """
 
 import sys
-import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.node import Node
@@ -61,21 +62,26 @@ class DaqJoystickNode(Node):
         self.refused = [0] * len(AXES)           # refused samples per trimpot
         self._reported = ([0] * len(AXES), 0)
         self.wait_subscribers = p['start_after_subscribers']
-        self.t0 = None if self.wait_subscribers else time.monotonic()
+        self._clock = self.get_clock()
+        self.t0 = None   # the source's time 0: the first tick (on sim time, of /clock)
         self.pub = self.create_publisher(Joy, 'joy', 10)
         self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', COMMAND_QOS)
         self.create_timer(1.0 / p['rate_hz'], self._on_tick)
         self.create_timer(1.0 / p['diagnostics_rate_hz'], self._publish_diagnostics)
         self.get_logger().info(f'joystick source {kind}, {p["rate_hz"]} Hz on joy')
 
+    def _now(self):
+        return self._clock.now().nanoseconds * 1e-9
+
     def _on_tick(self):
         if self.t0 is None:        # start_after_subscribers: the source's clock starts now
             if self.pub.get_subscription_count() < self.wait_subscribers:
                 return
-            self.t0 = time.monotonic()
-            self.get_logger().info(f'{self.wait_subscribers} subscriber(s) on joy: started')
+            self.t0 = self._now()
+            if self.wait_subscribers:
+                self.get_logger().info(f'{self.wait_subscribers} subscriber(s) on joy: started')
         try:
-            sample = self.source.sample(time.monotonic() - self.t0)
+            sample = self.source.sample(self._now() - self.t0)
         except BackendError as err:
             self.read_errors += 1
             self.read_error = f'read failed: {err}'
@@ -98,7 +104,7 @@ class DaqJoystickNode(Node):
                                       throttle_duration_sec=1.0)
             return
         msg = Joy()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self._clock.now().to_msg()
         msg.header.frame_id = self.frame_id
         msg.axes = axes
         msg.buttons = [int(sample.pressed)]

@@ -14,31 +14,38 @@ import time
 
 from .session import session
 
+#: Wall seconds the twin's /clock may stand still during a run on simulated time.
+CLOCK_STALL_S = 15.0
 
-def watch(children, seconds, namespace, depth, start_joystick):
+
+def watch(children, seconds, namespace, depth, start_joystick, sim_time=False):
     """
     Start the joystick once the graph listens, then show progress for ``seconds``.
 
     ``children``: the demo's :class:`~tetrabot_ros.tools.graph.processes.Children`;
-    their ``procs`` are watched for an early death.
+    their ``procs`` are watched for an early death. ``sim_time``: ``seconds`` are
+    seconds of the twin's ``/clock``.
     Return 1 if a process died; raise :class:`~tetrabot_ros.tools.graph.processes.Interrupted`
     if a stop signal came.
     """
     with children.holding():
-        with session('demo_progress', namespace=namespace, own_context=True) as (node, executor):
+        with session('demo_progress', namespace=namespace, own_context=True,
+                     sim_time=sim_time) as (node, executor):
             status = progress(node, executor, children, seconds, namespace, depth,
-                              start_joystick)
+                              start_joystick, sim_time)
     children.check()
     return status
 
 
-def progress(node, executor, children, seconds, namespace, depth, start_joystick):
+def progress(node, executor, children, seconds, namespace, depth, start_joystick,
+             sim_time=False):
     """
     Wait for the graph, start the joystick, show progress; return 1 if a process died.
 
     The joystick starts once the mapper subscribes ``joy``, the gait generator runs and
     the recorder records; its session plays from its first row once the mapper, the
-    recorder and this probe receive ``joy``, and ``seconds`` count from then.
+    recorder and this probe receive ``joy``, and ``seconds`` count from then, on the
+    node's clock with ``sim_time`` (the deadlines of the waits are wall time).
     """
     from rclpy.qos import qos_profile_sensor_data
     from sensor_msgs.msg import JointState, Joy, Range
@@ -46,6 +53,10 @@ def progress(node, executor, children, seconds, namespace, depth, start_joystick
     from ..model.gait import Mode
 
     seen = {'mode': None, 'orientation': None, 'depth': 0, 'joy': None}
+    clock = node.get_clock()
+
+    def now():
+        return clock.now().nanoseconds * 1e-9 if sim_time else time.monotonic()
 
     def on_state(msg):
         values = dict(zip(msg.name, msg.position))
@@ -54,7 +65,7 @@ def progress(node, executor, children, seconds, namespace, depth, start_joystick
 
     node.create_subscription(JointState, 'gait/state', on_state, 10)
     node.create_subscription(Joy, 'joy', lambda _: seen.__setitem__(
-        'joy', seen['joy'] or time.monotonic()), 10)
+        'joy', seen['joy'] or now()), 10)
     node.create_subscription(Range, 'obstacle_range',
                              lambda _: seen.__setitem__('depth', seen['depth'] + 1),
                              qos_profile_sensor_data)
@@ -73,16 +84,24 @@ def progress(node, executor, children, seconds, namespace, depth, start_joystick
         children.check()
         if any(p.poll() is not None for _, p in children.procs):
             break
-    start = seen['joy'] or time.monotonic()
+    start = seen['joy'] or now()
     tty = sys.stdout.isatty()
     shown = -1.0
     status = 0
-    while (elapsed := time.monotonic() - start) < seconds:
+    last, moved = start, time.monotonic()
+    while (elapsed := (t := now()) - start) < seconds:
         executor.spin_once(timeout_sec=0.1)
         children.check()
         dead = [name for name, p in children.procs if p.poll() is not None]
         if dead:
             print(f'\n{", ".join(dead)} stopped early; see its log', file=sys.stderr)
+            status = 1
+            break
+        if t != last:
+            last, moved = t, time.monotonic()
+        elif time.monotonic() - moved > CLOCK_STALL_S:
+            print(f"\nthe clock stood still for {CLOCK_STALL_S:g} s; see the twin's log",
+                  file=sys.stderr)
             status = 1
             break
         if elapsed - shown < (0.25 if tty else 5.0):

@@ -120,7 +120,11 @@ PRESSURE_DRIVER = (
     Param('slew_rate_bar_per_s', 'double', 10.0, (0.001, 1e6), 'bar/s',
           'largest setpoint change per channel'),
     Param('command_timeout', 'double', 0.5, (0.001, 3600.0), 's',
-          'no accepted command for this long: ramp to the safe pressure, ERROR'),
+          'no accepted command for this long: ramp to the safe pressure, ERROR (on '
+          'use_sim_time: simulated seconds)'),
+    Param('clock_timeout', 'double', 1.0, (0.01, 3600.0), 's',
+          'on use_sim_time: /clock still for this long (wall time) puts the command timeout '
+          'and slew on the wall clock until it moves again (the last command expires)'),
     Param('safe_pressure_bar', 'double', 0.5, (0.0, 9.0), 'bar',
           "safe pressure: the paper's pre-pressure; 0.0 vents"),
     Param('max_write_errors', 'integer', 5, (1, 1000), '',
@@ -372,8 +376,9 @@ TWIN = (
     Param('scene_file', 'string', '', None, '',
           "scene YAML (boxes at poses, README \"Digital twin\"); '' is the flat floor"),
     Param('real_time_factor', 'double', 1.0, (0.01, 100.0), '',
-          'simulated seconds per wall second; the graph runs on wall time, so keep 1.0 '
-          'with pressure_driver (below 1 when the machine cannot keep up)'),
+          'simulated seconds per wall second asked for (below it when the machine cannot '
+          'keep up); a graph on wall time (use_sim_time false) with pressure_driver needs '
+          "1.0, on the twin's /clock any factor works"),
     Param('publish_rate_hz', 'double', 50.0, (1.0, 500.0), 'Hz',
           '`imu` and `twin/odom` rate in simulated time (`/clock`: every 10 ms step)'),
     Param('friction', 'double', 1.0, (0.0, 10.0), '',
@@ -386,6 +391,9 @@ TWIN = (
           "stereo frames per simulated second, published as stereo_camera's "
           '(`stereo/left/image_raw`, `stereo/right/image_raw`, their `camera_info`), '
           'rendered only while an image topic has a subscriber; 0: off'),
+    Param('camera_min_fps', 'double', 5.0, (0.1, 240.0), 'Hz',
+          'while the twin steps below 0.9 x real_time_factor with the camera on, the camera '
+          'rate is halved (each 3 s of wall time, logged once per change) down to this'),
     *(row for row in STEREO_CAMERA if row.name in ('left_frame_id', 'right_frame_id')),
     Param('video_file', 'string', '', None, '',
           "MP4 the twin renders from a camera following the hub (640x480); '' is none; "

@@ -13,6 +13,13 @@ backend loss an ERROR diagnostic first, then exit 1). Commands the publisher
 sent but the command queue dropped are counted from the DDS publication
 sequence numbers. Parameters: config/driver.yaml; channel map: config/channels.yaml.
 
+Time: the node's clock. On wall time (hardware, mock) the safety timing is the
+monotonic clock. With use_sim_time (the twin's /clock) the command timeout, the slew
+limit and the re-write timer follow simulated time, as the twin's physics does; a
+/clock that stands still for clock_timeout (wall seconds) hands the safety timing to
+the wall clock (core.safety.SafetyClock, a steady-clock watchdog timer keeps writing
+and reading), so the last command expires and the outputs ramp to the safe pressure.
+
 usage: pressure_driver [--ros-args --params-file config/driver.yaml -p backend:=mock]
 """
 
@@ -21,6 +28,7 @@ import sys
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
@@ -31,7 +39,8 @@ from .lifecycle import ConfigError, run_node
 from .messages import COMMAND_QOS, pressure_msg, pressures_from_msg
 from .parameters import backend_parameters, declare_parameters, PRESSURE_DRIVER
 from .session import executor_for
-from ..core.safety import DropCounter, Limits, Refused, State, Supervisor, TrackingMonitor
+from ..core.safety import (DropCounter, Limits, Refused, SafetyClock, State, Supervisor,
+                           TrackingMonitor)
 from ..hardware import (BackendError, BackendUnavailable, ChannelMap,
                         create_backend, LinkLost, load_channel_map)
 from ..model.pressure import bar_text, PA_PER_BAR
@@ -97,7 +106,10 @@ class PressureDriverNode(Node):
         self.drops = DropCounter()
         self._last_log = ('', 0.0)
         self._reported = (0, 0, 0, 0)
-        self.sup = Supervisor(self.limits, time.monotonic())
+        self._clock = self.get_clock()
+        self.safety_clock = SafetyClock(p['clock_timeout'])
+        self._stall_reported = None    # wall time of the last stall report, None if moving
+        self.sup = Supervisor(self.limits, self._now())
         try:
             self.backend.write(self.sup.output)
         except BackendError as err:
@@ -115,10 +127,43 @@ class PressureDriverNode(Node):
         self.create_service(Trigger, '~/reset', self._on_reset_service)
         self.create_timer(1.0 / p['rate_hz'], self._on_tick)
         self.create_timer(1.0 / p['diagnostics_rate_hz'], self._publish_diagnostics)
+        # on a clock that stalls the timers above stop: this one, on the wall clock, goes on
+        self.diagnostics_period = 1.0 / p['diagnostics_rate_hz']
+        self.create_timer(1.0 / p['rate_hz'], self._on_watchdog,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'backend {self.backend_name}; limits {p["min_pressure_bar"]}..'
             f'{p["max_pressure_bar"]} bar, slew {p["slew_rate_bar_per_s"]} bar/s, timeout '
             f'{p["command_timeout"]} s, safe {p["safe_pressure_bar"]} bar')
+
+    def _now(self):
+        """Return the safety time [s]: the node's clock (sim time) or, stalled, the wall's."""
+        wall = time.monotonic()
+        clock = (self._clock.now().nanoseconds * 1e-9 if self._clock.ros_time_is_active
+                 else wall)
+        return self.safety_clock.now(clock, wall)
+
+    def _on_watchdog(self):
+        """Tick on the wall clock while the node's clock stands still (sim time only)."""
+        if not self._clock.ros_time_is_active:
+            return
+        wall = time.monotonic()
+        if not self.safety_clock.stalled(wall):
+            if self._stall_reported is not None:
+                self._stall_reported = None
+                self.get_logger().info('/clock moves again: safety timing on simulated time')
+            return
+        self._on_tick()
+        if not self.safety_clock.started:
+            return                # no /clock yet: nothing to stamp the diagnostics with
+        if self._stall_reported is None or wall - self._stall_reported >= self.diagnostics_period:
+            if self._stall_reported is None:
+                self.get_logger().error(
+                    f'/clock stood still for {self.safety_clock.still_for(wall):.2f} s: '
+                    f'command timeout and slew now on the wall clock (safe pressure after '
+                    f'{self.limits.command_timeout_s:g} s more without a command)')
+            self._stall_reported = wall
+            self._publish_diagnostics()
 
     def make_executor(self):
         """Return the executor run_node spins this node with (parameter ``executor``)."""
@@ -127,7 +172,7 @@ class PressureDriverNode(Node):
     # --- commands and e-stop ------------------------------------------------------------
 
     def _on_command(self, msg, info):
-        now = time.monotonic()
+        now = self._now()
         dropped = self.drops.dropped
         self.drops.update(info.get('publication_sequence_number'),
                           self.command_sub.get_publisher_count)
@@ -183,7 +228,7 @@ class PressureDriverNode(Node):
     # --- backend ------------------------------------------------------------------------
 
     def _on_tick(self):
-        now = time.monotonic()
+        now = self._now()
         self._write(self.sup.step(now))
         try:
             self.measured = self.backend.read()
@@ -260,7 +305,7 @@ class PressureDriverNode(Node):
     # --- diagnostics --------------------------------------------------------------------
 
     def _publish_diagnostics(self):
-        now = time.monotonic()
+        now = self._now()
         sup = self.sup
         level, message = self._summary(now)
         counts = (sup.refused, self.drops.dropped, self.write_errors, self.read_errors)
@@ -280,6 +325,7 @@ class PressureDriverNode(Node):
             'last refusal': sup.last_refusal or '', 'commands ignored while latched': sup.ignored,
             'write errors': self.write_errors, 'read errors': self.read_errors,
             'stuck channels': ' '.join(self.stuck),
+            'clock': self._clock_state(),
         }
         out = sup.output
         for i in range(CHANNELS):
@@ -295,6 +341,13 @@ class PressureDriverNode(Node):
         array = DiagnosticArray(status=[status])
         array.header.stamp = self.get_clock().now().to_msg()
         self.diag_pub.publish(array)
+
+    def _clock_state(self):
+        if not self._clock.ros_time_is_active:
+            return 'wall'
+        still = self.safety_clock.still_for(time.monotonic())
+        return (f'/clock still for {still:.1f} s: safety timing on the wall clock'
+                if self.safety_clock.stalled(time.monotonic()) else '/clock (simulated time)')
 
     def _summary(self, now):
         state = self.sup.state

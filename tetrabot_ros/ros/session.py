@@ -113,18 +113,22 @@ def spinning(make_node, context=None, make_executor=None):
 
 
 @contextlib.contextmanager
-def session(name, args=None, namespace=None, own_context=False):
+def session(name, args=None, namespace=None, own_context=False, sim_time=False):
     """
     Yield (node, executor) for a plain node ``name``: :func:`initialised` + :func:`spinning`.
 
     ``own_context``: a context of the block's own, so a process can run this next
-    to other rclpy users (the demo's probe).
+    to other rclpy users (the demo's probe); ``sim_time``: the node's clock follows
+    ``/clock`` (``use_sim_time``).
     """
     import rclpy
+    from rclpy.parameter import Parameter
 
     context = rclpy.Context() if own_context else None
+    overrides = [Parameter('use_sim_time', value=True)] if sim_time else []
     with initialised(args, context) as ctx:
         def make_node():
-            return rclpy.create_node(name, namespace=namespace, context=ctx)
+            return rclpy.create_node(name, namespace=namespace, context=ctx,
+                                     parameter_overrides=overrides)
         with spinning(make_node, ctx) as (node, executor):
             yield node, executor

@@ -23,7 +23,11 @@ model parameters (config/tetrabot.yaml); see the README, section "Digital twin".
 step that fails stops the node with exit 1: the driver then sees no answer and reports
 the backend lost. ``video_file`` and the stereo frames are rendered in the step thread
 (outside the lock the socket thread takes), ``video_file`` closed at shutdown (SIGINT,
-SIGTERM).
+SIGTERM). A twin that steps slower than ``real_time_factor`` while it renders the
+camera lowers the camera's rate (halved per 3 s window, down to camera_min_fps) and
+logs each change once with the measured factor (sim.pacing); its closing line gives
+the simulated and wall seconds and their ratio. With the graph on the twin's /clock
+(use_sim_time) slower than real time is slower, not wrong.
 
 usage: twin [--ros-args --params-file config/tetrabot.yaml -p scene_file:=ledge.yaml]
 """
@@ -48,6 +52,7 @@ from ..hardware.base import BackendUnavailable
 from ..hardware.sim import SET, TwinServer
 from ..interfaces import seconds_stamp, Topic
 from ..model.pressure import PA_PER_BAR
+from ..sim.pacing import CameraGovernor, RealTimeMeter
 from ..vision.frames import image_fields, split_side_by_side
 
 #: Simulated time a step may fall behind the wall before the twin stops catching up [s].
@@ -126,6 +131,8 @@ class TwinNode(Node):
         self.imu_pub = self.create_publisher(Imu, Topic.IMU, qos_profile_sensor_data)
         self.odom_pub = self.create_publisher(Odometry, 'twin/odom', 10)
         self.camera_period = 1.0 / p['camera_fps'] if p['camera_fps'] > 0.0 else None
+        self.governor = CameraGovernor(p['camera_fps'], self.rtf, p['camera_min_fps'])
+        self.meter = RealTimeMeter()
         if self.camera_period is not None:
             from ..sim.camera import FRAME_SIZE, stereo_calibration
 
@@ -225,7 +232,8 @@ class TwinNode(Node):
                 wall0, sim0 = time.monotonic(), self.twin.t
             with self.lock:
                 self.twin.advance(dt)
-                t = self.twin.t
+                t, wall = self.twin.t, time.monotonic()
+                self.meter.update(t, wall)
                 self.clock_pub.publish(Clock(clock=_stamp(t)))
                 if t >= next_publish:
                     next_publish = t + self.publish_period
@@ -234,11 +242,17 @@ class TwinNode(Node):
                 self.video(self.twin)
             # Rendering reads data, which only this thread writes: outside the lock, so the
             # socket thread answers the driver meanwhile.
+            rendered = 0
             if self.camera_period is not None and t >= next_frame - 1e-9:
                 next_frame += self.camera_period
                 if next_frame <= t:                     # behind: no burst of frames
                     next_frame = t + self.camera_period
-                self._publish_frame(_stamp(t))
+                rendered = self._publish_frame(_stamp(t))
+            if self.camera_period is not None:
+                lowered = self.governor.update(t, wall, rendered)
+                if lowered is not None:
+                    self.camera_period = self.governor.period
+                    self.get_logger().warning(str(lowered))
 
     def _publish_sensors(self, stamp):
         twin = self.twin
@@ -262,15 +276,15 @@ class TwinNode(Node):
             self.tf_pub.publish(self.tf_type(transforms=[tf]))
 
     def _publish_frame(self, stamp):
-        """Render the side-by-side frame; publish both eyes with their camera_info."""
+        """Render the side-by-side frame; publish both eyes; return the frames rendered (0, 1)."""
         if not any(image_pub.get_subscription_count() for image_pub, _ in self.camera_pubs):
-            return                      # nobody looks: no render
+            return 0                    # nobody looks: no render
         try:
             frame = self.twin.stereo_frame(*self.frame_size)
         except RuntimeError as err:     # no offscreen GL: the twin runs on without
             self.get_logger().error(f'stereo camera off: {err}')
             self.camera_period = None
-            return
+            return 0
         for image, info, (image_pub, info_pub) in zip(split_side_by_side(frame),
                                                       self.camera_infos, self.camera_pubs):
             msg = Image(**image_fields(image, 'rgb8'))
@@ -278,6 +292,7 @@ class TwinNode(Node):
             info.header.stamp = stamp
             image_pub.publish(msg)
             info_pub.publish(info)
+        return 1
 
     def on_shutdown(self):
         """Stop both threads, close the socket and the twin (called by run_node)."""
@@ -287,8 +302,12 @@ class TwinNode(Node):
         self.server.close()
         last = ('none' if self.last_setpoints is None
                 else f'{[round(float(v), 2) for v in self.last_setpoints]} bar')
+        sim, wall, factor = self.meter.totals()
+        camera = (f', camera {self.governor.fps:g} fps' if self.camera_period is not None
+                  else '')
         self.get_logger().info(
-            f'twin: {self.twin.t:.2f} s simulated, {self.requests} backend requests, '
+            f'twin: {self.twin.t:.2f} s simulated, {sim:.2f} s stepped in {wall:.2f} s of wall '
+            f'time (real-time factor {factor:.2f}){camera}, {self.requests} backend requests, '
             f'{self.refused} refused, last setpoints {last}' + (
                 f'; video {self.video_file}: {self.video.frames} frames'
                 if self.video is not None else ''))

@@ -41,6 +41,9 @@ def add_arguments(parser):
     parser.add_argument('--flush-interval', type=non_negative_float, default=1.0, metavar='S',
                         help='write the chunk in progress to disk this often, so a crash loses '
                         'at most this much (default 1 s; 0: only when a chunk is full)')
+    parser.add_argument('--use-sim-time', action='store_true',
+                        help="stamp messages with /clock's time at arrival (simulated time, "
+                        'as ros2 bag record --use-sim-time), not the wall clock')
 
 
 def run(args):

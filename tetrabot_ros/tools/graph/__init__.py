@@ -60,6 +60,24 @@ def _switched(switches, backend):
     return on
 
 
+def sim_time(switches=None, backend=None, given='auto'):
+    """
+    Return whether every node runs on the twin's ``/clock`` (``use_sim_time``).
+
+    ``given``: the launch argument, ``auto`` (or ''): where the twin runs, as Gazebo's
+    users expect: the gait's phase, the timeouts, the joystick session and every stamp
+    then follow simulated time, however fast the twin steps. ``true`` / ``false`` force it.
+    """
+    text = str(given).strip().lower()
+    if text in ('', 'auto'):
+        return _switched(switches, backend)['twin']
+    if text in ('true', '1', 'yes'):
+        return True
+    if text in ('false', '0', 'no'):
+        return False
+    raise ValueError(f'use_sim_time must be auto, true or false, not {given!r}')
+
+
 def overrides(executable, switches=None, backend=None):
     """
     Return the parameters the graph sets on ``executable``.

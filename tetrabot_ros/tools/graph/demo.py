@@ -7,7 +7,10 @@ optionally, the depth pipeline on a rendered stereo clip; on the ``sim`` backend
 default) the twin node too, the driver's "hardware", rendering ``demo.mp4``; records
 everything with ``tetrabot record``; watches the run through
 :mod:`tetrabot_ros.ros.demo_probe`; then prints a summary and draws a picture from the
-bag (:mod:`.report`).
+bag (:mod:`.report`). On the twin every node, the recorder and the probe run on the
+twin's ``/clock`` (``use_sim_time``, :func:`tetrabot_ros.tools.graph.sim_time`): the
+session, the gait and the bag's times are simulated time, and the run lasts
+``--seconds`` of it however fast the machine lets the twin step.
 """
 
 import os
@@ -50,14 +53,15 @@ def session_length(path):
     return last
 
 
-def write_overrides(path, session, record_path, rig, twin=None, graph=None):
+def write_overrides(path, session, record_path, rig, twin=None, graph=None, sim_time=False):
     """
     Write the demo's parameter overrides (loaded after the graph's own files).
 
     ``record_path``: the mock backend's record of regulator writes; ``rig``: the
     rendered stereo clip for stereo_camera, or None; ``twin``: the twin node's
     parameters when the driver's hardware is the twin (backend sim), else None;
-    ``graph``: {node: parameters} the graph sets (:func:`tetrabot_ros.tools.graph.overrides`).
+    ``graph``: {node: parameters} the graph sets (:func:`tetrabot_ros.tools.graph.overrides`);
+    ``sim_time``: ``use_sim_time`` on every node.
     """
     import yaml
 
@@ -72,8 +76,9 @@ def write_overrides(path, session, record_path, rig, twin=None, graph=None):
         nodes['stereo_camera'] = {'video_file': str(rig['video']),
                                   'left_calibration': str(rig['left']),
                                   'right_calibration': str(rig['right']), 'fps': 30.0}
-    Path(path).write_text(yaml.safe_dump(
-        {f'/**/{name}': {'ros__parameters': p} for name, p in nodes.items()}, sort_keys=False))
+    layers = {'/**': {'ros__parameters': {'use_sim_time': True}}} if sim_time else {}
+    layers.update({f'/**/{name}': {'ros__parameters': p} for name, p in nodes.items()})
+    Path(path).write_text(yaml.safe_dump(layers, sort_keys=False))
 
 
 def run(args):
@@ -105,7 +110,7 @@ def run(args):
 
 def run_graph(args, out):
     """Start the graph, watch it for the session, stop it and summarize; return the status."""
-    from . import enabled, params_files
+    from . import enabled, params_files, sim_time
     from . import overrides as overrides_of
     from ...model.params import default_config_path
     from ...ros.demo_probe import watch
@@ -118,6 +123,7 @@ def run_graph(args, out):
     if backend not in BACKENDS:
         raise ValueError(f'--backend must be one of {", ".join(BACKENDS)}, not {backend!r}')
     on_twin = backend == TWIN_BACKEND
+    on_sim_time = sim_time({'daq_joystick': True, 'depth': depth}, backend)
     namespace = 'tetrabot_demo'
     record_path = out / 'regulator_writes.csv'
     video = out / 'demo.mp4'
@@ -149,13 +155,14 @@ def run_graph(args, out):
                     'video_fps': float(video_fps or DEMO_VIDEO_FPS)}
         write_overrides(overrides, Path(args.session).resolve(), record_path, rig, twin,
                         {exe: overrides_of(exe, {'depth': depth}, backend) for exe in nodes
-                         if overrides_of(exe, {'depth': depth}, backend)})
+                         if overrides_of(exe, {'depth': depth}, backend)}, on_sim_time)
         config_dir = default_config_path().parent
 
         def start(name, argv):
             children.start(name, argv, log=logs / f'{name}.log', env=env)
 
         start('record', [executable('tetrabot'), 'record', '-o', str(bag),
+                         *(['--use-sim-time'] if on_sim_time else []),
                          *[t if t.startswith('/') else f'/{namespace}/{t}'
                            for t in RECORDED + (RECORDED_TWIN if on_twin else ())]])
 
@@ -174,7 +181,7 @@ def run_graph(args, out):
               flush=True)
         try:
             status = watch(children, seconds, namespace, depth,
-                           lambda: start_node('daq_joystick'))
+                           lambda: start_node('daq_joystick'), on_sim_time)
         finally:
             stop_in_order(children)
         if status:
