@@ -17,3 +17,21 @@
     max_step_bar: 0.1
     cog_shift_threshold: 0.1
     cog_shift_rho: 0.04
+    gait_profile: paper
+    shaped_tau_forward_ticks: 100.0
+    shaped_tau_backward_ticks: 100.0
+    shaped_tau_turn_ticks: 100.0
+    shaped_beta: 0.0
+    shaped_beta_right: 0.0
+    shaped_beta_turn: 0.0
+    shaped_beta_turn_step: 0.0
+    shaped_press: 0.0
+    shaped_lift: 1.0
+    shaped_stroke: 1.0
+    shaped_duty: 0.5
+    shaped_lean_forward_rho: 0.0
+    shaped_lean_backward_rho: 0.0
+    shaped_stiffness_bar: 0.0
+    shaped_stiffness_stance_bar: 0.0
+    shaped_lead_s: 0.0
+    shaped_lag_s: 0.0

@@ -161,3 +161,25 @@ def test_seconds_stamp_rounds_the_whole_time_and_inverts_stamp_seconds(t, stamp)
 
     assert seconds_stamp(t) == stamp
     assert abs(stamp_seconds(*seconds_stamp(t)) - t) <= 5e-10 * max(1.0, t / 1e6)
+
+
+def test_the_shaped_profile_keeps_pressures_continuous_through_commands_and_a_remap():
+    model = P.replace(gait_profile='shaped', shaped_tau_backward_ticks=160.0,
+                      shaped_tau_turn_ticks=70.0, shaped_beta=1.0, shaped_press=0.4,
+                      shaped_duty=0.6, shaped_lean_backward_rho=0.04, shaped_stiffness_bar=0.5,
+                      shaped_lead_s=0.1, shaped_lag_s=0.1)
+    g = Generator(model, GeneratorConfig.from_parameters(DEFAULTS))
+    commands = [GaitCommand(Mode.FORWARD, 0.12, 0.06), GaitCommand(Mode.TURN_RIGHT, 0.1, 0.1),
+                GaitCommand(Mode.BACKWARD, 0.12, 0.12), GaitCommand(Mode.TURN_LEFT, 0.05, 0.05),
+                GaitCommand()]
+    last, t = None, 0.0
+    for i, command in enumerate(commands):
+        g.offer(TeleopCommand(command), 'joy', t)
+        if i == 2:
+            assert g.request(g.next_orientation())
+        for _ in range(150):
+            p = g.step(t).pressures_pa / PA_PER_BAR
+            assert np.all((p >= model.pressure_min_bar) & (p <= model.pressure_max_bar))
+            if last is not None:
+                assert np.abs(p - last).max() <= model.max_step_bar + 1e-12
+            last, t = p, t + model.tick

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from tetrabot_ros.model import kinematics as k
-from tetrabot_ros.model.gait import circular_trajectory, Gait, GaitCommand, Mode, targets
+from tetrabot_ros.model.gait import (circular_trajectory, duty_warp, Gait, GaitCommand, Mode,
+                                     shaped_path, targets)
 from tetrabot_ros.model.joystick import command_from_params
 from tetrabot_ros.model.params import load_params
 from tetrabot_ros.model.pressure import pressure_from_lengths
@@ -252,3 +253,96 @@ def test_gait_command_refuses_bad_radii():
         GaitCommand(Mode.FORWARD, float('nan'), 0.0)
     with pytest.raises(ValueError):
         GaitCommand(Mode.FORWARD, -0.1, 0.0)
+
+
+# --- the shaped profile ---------------------------------------------------------------------
+#: A shaped gait far from the paper's: every design parameter off its neutral value.
+SHAPED = P.replace(gait_profile='shaped', shaped_tau_forward_ticks=80.0,
+                   shaped_tau_backward_ticks=150.0, shaped_tau_turn_ticks=120.0,
+                   shaped_beta=0.7, shaped_beta_right=0.4, shaped_beta_turn=-1.0,
+                   shaped_beta_turn_step=2.0, shaped_press=0.3, shaped_lift=0.7,
+                   shaped_stroke=1.3, shaped_duty=0.62, shaped_lean_forward_rho=0.03,
+                   shaped_lean_backward_rho=-0.02, shaped_stiffness_bar=0.4,
+                   shaped_stiffness_stance_bar=-0.3, shaped_lead_s=0.05, shaped_lag_s=0.08)
+
+
+def test_the_paper_profile_is_the_default_and_ignores_the_shaped_parameters():
+    assert P.gait_profile == 'paper'
+    other = SHAPED.replace(gait_profile='paper')
+    for mode in Mode:
+        command = GaitCommand(mode, 0.1, 0.06)
+        for t in np.arange(0.0, 1.0, 0.07):
+            assert np.array_equal(Gait(P).evaluate(command, t).pressures,
+                                  Gait(other).evaluate(command, t).pressures)
+
+
+@pytest.mark.parametrize('mode', [Mode.FORWARD, Mode.BACKWARD, Mode.TURN_LEFT, Mode.STOP])
+def test_the_neutral_shaped_profile_is_the_papers_circle(mode):
+    """With press 0, lift 1, stroke 1, duty 0.5, no lean, stiffness or lead: eq (12) itself."""
+    shaped = P.replace(gait_profile='shaped', cog_shift_rho=0.0)
+    paper = P.replace(cog_shift_rho=0.0)
+    command = GaitCommand(mode, 0.08, 0.08)
+    for t in np.arange(0.0, 1.0, 0.05):
+        np.testing.assert_allclose(Gait(shaped).evaluate(command, t).pressures,
+                                   Gait(paper).evaluate(command, t).pressures, atol=1e-12)
+
+
+def test_shaped_path_duty_and_mirror():
+    warp = duty_warp(0.62)
+    psi = np.linspace(-math.pi, math.pi, 100001)
+    x, y = shaped_path(1.0, psi, 0.2, 0.8, 1.3, warp)
+    assert np.mean(x > 0.2) == pytest.approx(0.62, abs=1e-3)    # stance: the lower half
+    x2, y2 = shaped_path(1.0, -psi, 0.2, 0.8, 1.3, warp)
+    np.testing.assert_allclose((x2, y2), (x, -y), atol=1e-15)    # mirror = run backward
+    assert duty_warp(0.5) == 0.0 and abs(duty_warp(0.3)) < 1.0
+
+
+@pytest.mark.parametrize('mode, sign', [(Mode.FORWARD, -1), (Mode.BACKWARD, 1)])
+def test_shaped_crawl_strokes_push_the_robot(mode, sign):
+    gait = Gait(SHAPED.replace(shaped_beta_right=0.0))
+    ts = np.arange(4 * 150) * P.tick / 4
+    tips = np.array([tips_in_gait_frame(gait.evaluate(GaitCommand(mode, 0.08, 0.08), t),
+                                        k.orientations()[0]) for t in ts])
+    v_left, v_right = contact_velocity(tips, 2), contact_velocity(tips, 3)
+    assert np.sign(v_left[0]) == np.sign(v_right[0]) == sign
+    assert v_left[0] == pytest.approx(v_right[0]) and v_left[1] == pytest.approx(-v_right[1])
+
+
+def test_shaped_mirrors_start_alike():
+    """turn_right is turn_left mirrored from its first tick, forward and backward alike."""
+    for a, b in ((Mode.TURN_LEFT, Mode.TURN_RIGHT), (Mode.FORWARD, Mode.BACKWARD)):
+        params = SHAPED.replace(shaped_beta_right=0.0, shaped_tau_backward_ticks=80.0,
+                                shaped_lean_backward_rho=0.03)
+        gait_a, gait_b = Gait(params), Gait(params)
+        for i in range(300):
+            out_a = gait_a.step(3.37 + i * P.tick, GaitCommand(a, 0.08, 0.08))
+            out_b = gait_b.step(3.37 + i * P.tick, GaitCommand(b, 0.08, 0.08))
+            if a is Mode.TURN_LEFT:   # limbs 3, 4 swap; theta mirrored in their frames
+                assert out_a.phi[[0, 1, 2, 3]] == pytest.approx(out_b.phi[[0, 1, 3, 2]])
+            else:   # the stroke reversed: the same phi, theta mirrored in y
+                assert out_a.phi == pytest.approx(out_b.phi)
+
+
+def test_shaped_rest_is_the_straight_limb_at_any_phase():
+    gait = Gait(SHAPED)
+    rest = Gait(P).evaluate(GaitCommand(), 0.0).pressures
+    for t in np.arange(0.0, 2.0, 0.13):
+        assert np.array_equal(gait.step(t, GaitCommand()).pressures, rest)
+
+
+@given(joystick_sequences, st.lists(st.integers(0, 11), max_size=3))
+@settings(max_examples=40, deadline=None)
+def test_shaped_pressures_stay_continuous_through_any_joystick_sequence(sequence, remaps):
+    """The shaped profile keeps every muscle within max_step_bar per tick, in range."""
+    run_sequence(SHAPED, sequence, remaps)
+
+
+@given(joystick_sequences)
+@settings(max_examples=30, deadline=None)
+def test_shaped_ramps_alone_keep_mode_changes_continuous(sequence):
+    """Without the lag compensation (a derivative) the limiter never acts on the linear map."""
+    params = SHAPED.replace(pressure_map='linear', shaped_lag_s=0.0,
+                            shaped_tau_forward_ticks=150.0,
+                            shaped_tau_turn_ticks=150.0, shaped_stiffness_bar=0.0,
+                            shaped_stiffness_stance_bar=0.0)
+    assert run_sequence(params, sequence, []).limited_total == 0

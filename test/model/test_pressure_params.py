@@ -112,3 +112,45 @@ def test_the_file_is_typed_as_the_nodes_read_it(tmp_path):
     path.write_text(text.replace('tick: 1e-2', "tick: '1e-2'"))
     with pytest.raises(ParamError, match="'tick' must be a finite number, got '1e-2'"):
         load_params(path)
+
+
+# --- gait files -----------------------------------------------------------------------------
+def test_a_gait_file_round_trips_and_loads_over_the_model_file(tmp_path):
+    from tetrabot_ros.model.params import gait_names, read_gait_file, write_gait_file
+
+    gait = load_params(gait_profile='shaped', shaped_beta=-2.718281828459045,
+                       shaped_lead_s=1e-05, shaped_duty=0.6000000000000001,
+                       shaped_tau_backward_ticks=333.3333333333333)
+    path = tmp_path / 'gait.yaml'
+    write_gait_file(path, gait, 'a header\nof two lines')
+    assert path.read_text().startswith('# a header\n# of two lines\n/**:\n')
+    values = read_gait_file(path)
+    assert list(values) == list(gait_names()) and values['gait_profile'] == 'shaped'
+    assert load_params(CONFIG / 'tetrabot.yaml', **values) == gait
+    # the nodes read it as a params file after config/tetrabot.yaml: the same model section
+    assert read_mapping(path) == values
+
+
+def test_a_gait_file_holds_only_gait_parameters_and_values_in_range(tmp_path):
+    from tetrabot_ros.model.params import read_gait_file
+
+    path = tmp_path / 'gait.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    limb_length: 0.3\n')
+    with pytest.raises(ParamError, match='not gait parameter'):
+        read_gait_file(path)
+    path.write_text('/**:\n  ros__parameters:\n    shaped_duty: 0.9\n')
+    with pytest.raises(ParamError, match=r"'shaped_duty' must lie in \[0.3, 0.7\]"):
+        load_params(**read_gait_file(path))
+    with pytest.raises(ParamError, match='gait_profile'):
+        load_params(gait_profile='wavy')
+
+
+def test_an_older_model_file_without_the_gait_parameters_still_loads(tmp_path):
+    from tetrabot_ros.model.params import gait_names, required_names
+
+    values = read_mapping(CONFIG / 'tetrabot.yaml')
+    old = tmp_path / 'old.yaml'
+    old.write_text(yaml.safe_dump({'/**': {'ros__parameters': {
+        n: values[n] for n in required_names()}}}))
+    assert load_params(old) == load_params()
+    assert not set(gait_names()) & set(required_names())

@@ -16,6 +16,17 @@ Transitions: each role's radius rho slews at ``rho_rate``; a role whose pattern
 the pre-pressure), switches there and grows again; a remap to another orientation
 does the same for all roles. So commanded pressures stay continuous; a final limit
 of ``max_step_bar`` per tick per muscle guarantees it and counts any intervention.
+
+Profiles (``gait_profile``): ``paper`` is the above, eq (12) with one tau. ``shaped``
+keeps the modes, radii and transitions and opens the gait's design space
+(:func:`shaped_path`, :func:`shaped_targets`): a period per mode, the phase a role
+starts at (its phase restarts while it rests, so a command starts at the same point of
+the path whenever it comes), the right limb's and the turning limbs' phase offsets
+beta, a closed path in the limb frame (x toward the floor: stance down, swing lifted;
+y the stroke) with a duty warp, the CoG lean per direction, common-mode pressure
+(stiffness) per phase, and feed-forward of the regulator lag. Every shaped term scales
+with rho, so at rho = 0 the pose is the straight limb whatever the phase, and the
+transitions stay continuous as in ``paper``.
 """
 
 from __future__ import annotations
@@ -35,8 +46,10 @@ from .pressure import PressureMap
 if TYPE_CHECKING:
     from .params import ModelParams
 
-#: A gait pattern (s, beta, spin): direction of rotation, phase offset [rad], 1 or 0.
-Pattern = Tuple[float, float, float]
+#: A gait pattern. ``paper``: (s, beta, spin): direction of rotation, phase offset [rad],
+#: 1 or 0. ``shaped``: (m, d, beta, spin, period): stroke sign, time direction, phase [rad],
+#: 1 or 0, period [s] (:func:`shaped_targets`).
+Pattern = Tuple[float, ...]
 
 
 class Mode(enum.Enum):
@@ -106,12 +119,84 @@ def circular_trajectory(rho: npt.ArrayLike, t: float, period: float, s: npt.Arra
     return x, y
 
 
+def duty_warp(duty: float) -> float:
+    """
+    Return the warp a of u = psi + a sin(psi) that spends ``duty`` of a period in stance.
+
+    Stance is the half |u| < pi/2 of the path; u = pi/2 at psi = duty pi, so
+    a = (pi/2 - duty pi) / sin(duty pi) (0 at duty 0.5; |a| < 1 keeps u monotonic).
+    """
+    return (0.5 * math.pi - duty * math.pi) / math.sin(duty * math.pi)
+
+
+def shaped_path(rho: npt.ArrayLike, psi: npt.ArrayLike, press: float = 0.0, lift: float = 1.0,
+                stroke: float = 1.0, warp: float = 0.0) -> Tuple[FloatArray, FloatArray]:
+    """
+    Return the tip target (x, y) [m] of the shaped profile at phase ``psi`` [rad].
+
+    u = psi + warp sin(psi), x = rho (press + lift cos u), y = rho stroke sin u: with
+    press 0, lift 1, stroke 1 and warp 0 the circle of eq (12) (x = rho cos psi, y = rho
+    sin psi). In a ground limb's frame x points toward the floor (stance at u = 0) and y
+    is the stroke. Symmetric in y under psi -> -psi, so a mirror image is the path run
+    backward.
+    """
+    u = np.add(psi, np.multiply(warp, np.sin(psi)))
+    x: FloatArray = np.multiply(rho, np.add(press, np.multiply(lift, np.cos(u))))
+    y: FloatArray = np.multiply(np.multiply(rho, stroke), np.sin(u))
+    return x, y
+
+
+def shaped_targets(command: GaitCommand,
+                   params: ModelParams) -> Tuple[Target, Target, Target, Target]:
+    """
+    Return each role's (rho, pattern) of the ``shaped`` profile; the modes as :func:`targets`.
+
+    A pattern (m, d, beta, spin, period) puts role j's tip at x = rho X(psi), y = m rho
+    Y(psi) of :func:`shaped_path`, psi = d (2 pi t' / period + beta), t' the time since it
+    last rested (plus ``shaped_lead_s``). The right limb mirrors the left (m = -1);
+    backward is forward with the stroke reversed (d = -1) and turn_right is turn_left
+    mirrored, from the first tick: a mirror image runs the path backward from the mirrored
+    start. The lean (spin 0) holds the body tip at (rho cos beta, rho sin beta).
+    """
+    p = params
+    rest: Target = (0.0, None)
+    mode = command.mode
+    rho3, rho4 = min(command.rho_left, p.rho_max), min(command.rho_right, p.rho_max)
+    if mode in (Mode.FORWARD, Mode.BACKWARD):
+        forward = mode is Mode.FORWARD
+        d = 1.0 if forward else -1.0
+        period = (p.shaped_tau_forward_ticks if forward else p.shaped_tau_backward_ticks) * p.tick
+        lean_rho = p.shaped_lean_forward_rho if forward else p.shaped_lean_backward_rho
+        lean = rest
+        if lean_rho != 0.0 and max(rho3, rho4) > 0.0:
+            toward_x = (lean_rho > 0.0) == forward
+            lean = (abs(lean_rho), (1.0, 1.0, 0.0 if toward_x else math.pi, 0.0, 1.0))
+        return (lean, rest,
+                (rho3, (1.0, d, p.shaped_beta, 1.0, period)),
+                (rho4, (-1.0, d, p.shaped_beta + p.shaped_beta_right, 1.0, period)))
+    if mode in (Mode.TURN_LEFT, Mode.TURN_RIGHT):
+        rho = 0.5 * (rho3 + rho4)
+        period = p.shaped_tau_turn_ticks * p.tick
+        left = mode is Mode.TURN_LEFT
+        d = -1.0 if left else 1.0
+        beta, step = p.shaped_beta_turn, p.shaped_beta_turn_step
+        # front, then the limb on the turn's side, then the other (mirrors of each other)
+        inner, outer = (beta + step, beta + 2.0 * step)
+        side = (inner, outer) if left else (outer, inner)
+        return (rest, (rho, (1.0, d, beta, 1.0, period)), (rho, (1.0, d, side[0], 1.0, period)),
+                (rho, (1.0, d, side[1], 1.0, period)))
+    return (rest, rest, rest, rest)
+
+
 def targets(command: GaitCommand, params: ModelParams) -> Tuple[Target, Target, Target, Target]:
     """
     Return the target (rho, pattern) of each role (body, front, left, right).
 
-    ``pattern`` None means the role rests (rho 0) in whatever pattern it has.
+    ``pattern`` None means the role rests (rho 0) in whatever pattern it has. The
+    ``shaped`` profile's are :func:`shaped_targets`.
     """
+    if params.gait_profile == 'shaped':
+        return shaped_targets(command, params)
     rest: Target = (0.0, None)
     lean: Target
     mode, rho3, rho4 = command.mode, command.rho_left, command.rho_right
@@ -171,6 +256,8 @@ class Gait:
         self._const_cache: Dict[Tuple[Tuple[Optional[Pattern], ...], int], _Constants] = {}
         self._last: Optional[FloatArray] = None
         self._t_last: Optional[float] = None
+        self._t0 = np.zeros(4)   # shaped: each role's phase origin, its last tick at rest
+        self._warp = duty_warp(params.shaped_duty)
 
     # --- commands ---------------------------------------------------------------
     def set_orientation(self, orientation: Orientation) -> None:
@@ -209,13 +296,16 @@ class Gait:
                 rho_goal = 0.0
             engaged &= not switching
             self._rho[j] = _toward(self._rho[j], rho_goal, drho)
-            if self._rho[j] == 0.0 and pattern is not None and self._pending is None:
-                self._patterns[j] = pattern
+            if self._rho[j] == 0.0:
+                self._t0[j] = t
+                if pattern is not None and self._pending is None:
+                    self._patterns[j] = pattern
         if self._pending is not None and not self._rho.any():
             self.orientation, self._pending = self._pending, None
         if engaged and self._pending is None:
             self.mode = self.command.mode
-        return self._pose(self._rho, self._patterns, t, self.orientation, self.mode, limit=True)
+        return self._pose(self._rho, self._patterns, t, self.orientation, self.mode, limit=True,
+                          t0=self._t0)
 
     # --- internals ------------------------------------------------------------------
     def _phi(self, rho: FloatArray) -> FloatArray:
@@ -238,19 +328,58 @@ class Gait:
             self._const_cache[key] = cached
         return cached
 
-    def _pose(self, rho: FloatArray, patterns: Sequence[Optional[Pattern]], t: float,
-              orientation: Orientation, mode: Mode, limit: bool) -> GaitOutput:
-        """Return the output for radii ``rho`` in ``patterns`` at ``t`` (eqs 12, 8, 1)."""
+    def _shaped(self, rho: FloatArray, patterns: Sequence[Optional[Pattern]], t: FloatArray,
+                orientation: Orientation) -> Tuple[FloatArray, FloatArray, FloatArray,
+                                                   FloatArray]:
+        """Return theta, phi, lengths (physical order) and each limb's common mode, shaped."""
         p = self.params
-        s, beta, spin, psi, order = self._constants(patterns, orientation)
-        x, y = circular_trajectory(rho, t, p.period, s, beta, spin)   # eq (12)
-        theta_role = np.where(rho > 0.0, bending_direction(x, y), 0.0)  # eq (8a)
-        phi_role = self._phi(rho)                                     # eq (8b)
-        # role j's target is theta - psi_j for the physical limb playing it (see Orientation)
+        m, d, beta, spin, period = np.array([pat or (1.0, 1.0, 0.0, 0.0, 1.0)
+                                             for pat in patterns]).T
+        order = np.asarray(orientation.role_of_limb, dtype=np.intp)
+        psi_role = d * (spin * (2.0 * math.pi / period) * t + beta)
+        x, y = shaped_path(rho, psi_role, p.shaped_press, p.shaped_lift, p.shaped_stroke,
+                           self._warp)
+        # the lean (spin 0) is a plain direction, not a path
+        x = np.where(spin > 0.0, x, rho * np.cos(beta))
+        y = np.where(spin > 0.0, m * y, rho * np.sin(beta))
+        radius = np.hypot(x, y)
+        theta_role = np.where(radius > 0.0, bending_direction(x, y), 0.0)      # eq (8a)
+        phi_role = np.asarray(phi_from_radius(radius, p.limb_length, clamp=True))  # eq (8b)
+        u = psi_role + self._warp * np.sin(psi_role)
+        common = np.where(spin > 0.0, rho / p.rho_max * (
+            p.shaped_stiffness_bar + p.shaped_stiffness_stance_bar * np.cos(u)), 0.0)
+        psi = np.asarray(orientation.psi)[order]
         theta = cast(FloatArray, wrap_angle(theta_role[order] - psi))
         phi = phi_role[order]
-        lengths = lengths_from_config(theta, phi, p.muscle_radius)  # eq (1)
-        pressures = self.pressure_map(lengths.reshape(12))
+        return theta, phi, lengths_from_config(theta, phi, p.muscle_radius), common[order]
+
+    def _pose(self, rho: FloatArray, patterns: Sequence[Optional[Pattern]], t: float,
+              orientation: Orientation, mode: Mode, limit: bool,
+              t0: Optional[FloatArray] = None) -> GaitOutput:
+        """Return the output for radii ``rho`` in ``patterns`` at ``t`` (eqs 12, 8, 1)."""
+        p = self.params
+        if p.gait_profile == 'shaped':
+            since = t + p.shaped_lead_s - (np.zeros(4) if t0 is None else t0)
+            theta, phi, lengths, common = self._shaped(rho, patterns, since, orientation)
+            pressures = self.pressure_map(lengths.reshape(12), common)
+            saturated = self.pressure_map.last_saturated
+            if p.shaped_lag_s > 0.0:   # P + T dP/dt, dP/dt over one tick along the path
+                _, _, lengths_ahead, common_ahead = self._shaped(rho, patterns, since + p.tick,
+                                                                 orientation)
+                ahead = self.pressure_map(lengths_ahead.reshape(12), common_ahead)
+                pressures = np.clip(pressures + p.shaped_lag_s / p.tick * (ahead - pressures),
+                                    p.pressure_min_bar, p.pressure_max_bar)
+            self.pressure_map.last_saturated = saturated
+        else:
+            s, beta, spin, psi, order = self._constants(patterns, orientation)
+            x, y = circular_trajectory(rho, t, p.period, s, beta, spin)   # eq (12)
+            theta_role = np.where(rho > 0.0, bending_direction(x, y), 0.0)  # eq (8a)
+            phi_role = self._phi(rho)                                     # eq (8b)
+            # role j's target is theta - psi_j for the physical limb playing it (Orientation)
+            theta = cast(FloatArray, wrap_angle(theta_role[order] - psi))
+            phi = phi_role[order]
+            lengths = lengths_from_config(theta, phi, p.muscle_radius)  # eq (1)
+            pressures = self.pressure_map(lengths.reshape(12))
         limited = 0
         if limit and self._last is not None:
             step = pressures - self._last

@@ -51,11 +51,24 @@ def _param(unit: str, description: str) -> Any:
     return dataclasses.field(metadata={'unit': unit, 'description': description})
 
 
+def _gait_param(default: Any, unit: str, limits: Optional[Tuple[float, float]],
+                description: str) -> Any:
+    """Return a gait design parameter: a default (older files may omit it) and a range."""
+    return dataclasses.field(default=default, metadata={
+        'unit': unit, 'description': description, 'limits': limits, 'gait': True})
+
+
 #: The model parameters that are strings (the rest are numbers).
-_TEXT = ('pressure_map',)
+_TEXT = ('pressure_map', 'gait_profile')
 
 #: The values of ``pressure_map`` (model/pressure.py), the default first.
 PRESSURE_MAPS = ('common_mode', 'linear')
+
+#: The values of ``gait_profile`` (model/gait.py), the default first: ``paper`` is eq (12)
+#: as the paper gives it, ``shaped`` the gait whose design parameters are the ``shaped_*``.
+GAIT_PROFILES = ('paper', 'shaped')
+
+_SHAPED = 'shaped profile: '
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,12 +102,66 @@ class ModelParams:
                                              'toward travel')
     cog_shift_rho: float = _param('m', "how far the body limb's tip leans toward travel; at "
                                        'most the reach 0.72461 L')
+    # --- the gait's design space (model/gait.py); `paper` ignores the shaped_* ---------
+    gait_profile: str = _gait_param('paper', '', None, '`paper`: eq (12) as the paper gives '
+                                    'it; `shaped`: the same modes and rho, the path, periods, '
+                                    'phases, lean and stiffness set by the shaped_* parameters')
+    shaped_tau_forward_ticks: float = _gait_param(
+        100.0, 'ticks', (10.0, 1000.0), _SHAPED + 'tau of forward (and turning while moving)')
+    shaped_tau_backward_ticks: float = _gait_param(100.0, 'ticks', (10.0, 1000.0),
+                                                   _SHAPED + 'tau of backward')
+    shaped_tau_turn_ticks: float = _gait_param(100.0, 'ticks', (10.0, 1000.0),
+                                               _SHAPED + 'tau of the in-place turns')
+    shaped_beta: float = _gait_param(
+        0.0, 'rad', (-3.1416, 3.1416), _SHAPED + "phase of the left limb's path when a crawl "
+        'starts (each phase restarts while its limb is at rest: 0 starts at the stance middle)')
+    shaped_beta_right: float = _gait_param(
+        0.0, 'rad', (-3.1416, 3.1416), _SHAPED + 'phase offset beta of the right limb from '
+        'the left in crawls (0: both touch down together, as the paper)')
+    shaped_beta_turn: float = _gait_param(
+        0.0, 'rad', (-3.1416, 3.1416), _SHAPED + 'phase of the front limb when a turn starts')
+    shaped_beta_turn_step: float = _gait_param(
+        0.0, 'rad', (-3.1416, 3.1416), _SHAPED + 'phase step front -> inner -> outer limb '
+        'in turns (0: together, as the paper; 2.09: a wave)')
+    shaped_press: float = _gait_param(
+        0.0, '', (-1.0, 1.0), _SHAPED + "centre of the path along the limb's x (toward the "
+        'floor), in units of rho (0: the circle about the straight limb)')
+    shaped_lift: float = _gait_param(
+        1.0, '', (0.0, 2.0), _SHAPED + "half-height of the path along the limb's x (stance "
+        'down, swing lifted), in units of rho (1: the circle)')
+    shaped_stroke: float = _gait_param(
+        1.0, '', (0.0, 2.0), _SHAPED + "half-length of the path along the limb's y (the "
+        'stroke), in units of rho (1: the circle)')
+    shaped_duty: float = _gait_param(
+        0.5, '', (0.3, 0.7), _SHAPED + 'fraction of the period on the stance half of the path '
+        '(0.5: uniform, as the circle)')
+    shaped_lean_forward_rho: float = _gait_param(
+        0.0, 'm', (-0.12, 0.12), _SHAPED + "body limb's lean toward +X while going forward "
+        '(the CoG shift; < 0: toward -X)')
+    shaped_lean_backward_rho: float = _gait_param(
+        0.0, 'm', (-0.12, 0.12), _SHAPED + "body limb's lean toward -X while going backward "
+        '(< 0: toward +X)')
+    shaped_stiffness_bar: float = _gait_param(
+        0.0, 'bar', (-1.0, 1.0), _SHAPED + "common-mode pressure added to a moving limb's "
+        'three muscles at rho_max (in proportion to rho; stiffness, not shape)')
+    shaped_stiffness_stance_bar: float = _gait_param(
+        0.0, 'bar', (-1.0, 1.0), _SHAPED + 'common-mode pressure added in stance and taken '
+        'away in swing, at rho_max (in proportion to rho)')
+    shaped_lead_s: float = _gait_param(
+        0.0, 's', (0.0, 0.5), _SHAPED + 'each path commanded this far ahead in time (the '
+        'identified delay of regulator and limb)')
+    shaped_lag_s: float = _gait_param(
+        0.0, 's', (0.0, 0.5), _SHAPED + 'first-order lag compensated: P + T dP/dt along the '
+        "path (the regulator's time constant)")
 
     def __post_init__(self) -> None:
         """Check every value; raise ParamError naming the parameter and the fix."""
         if self.pressure_map not in PRESSURE_MAPS:
             raise ParamError("parameter 'pressure_map' must be one of "
                              f'{", ".join(PRESSURE_MAPS)}, got {self.pressure_map!r}')
+        if self.gait_profile not in GAIT_PROFILES:
+            raise ParamError("parameter 'gait_profile' must be one of "
+                             f'{", ".join(GAIT_PROFILES)}, got {self.gait_profile!r}')
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if f.name in _TEXT:
@@ -116,6 +183,11 @@ class ModelParams:
         if self.deadzone >= self.sigma_max:
             raise ParamError(f'deadzone ({self.deadzone}) must be below sigma_max '
                              f'({self.sigma_max})')
+        for f in dataclasses.fields(self):
+            limits = f.metadata.get('limits')
+            if limits and not limits[0] <= getattr(self, f.name) <= limits[1]:
+                raise ParamError(f'parameter {f.name!r} must lie in [{limits[0]:g}, '
+                                 f'{limits[1]:g}], got {getattr(self, f.name)}')
         from .kinematics import G_MAX
         reach = G_MAX * self.limb_length
         for name in ('rho_max', 'cog_shift_rho'):
@@ -136,6 +208,17 @@ class ModelParams:
 def names() -> Tuple[str, ...]:
     """Return the parameter names in file order."""
     return tuple(f.name for f in dataclasses.fields(ModelParams))
+
+
+def required_names() -> Tuple[str, ...]:
+    """Return the names a model file must give (the gait's design parameters have defaults)."""
+    return tuple(f.name for f in dataclasses.fields(ModelParams)
+                 if f.default is dataclasses.MISSING)
+
+
+def gait_names() -> Tuple[str, ...]:
+    """Return the names of the gait's design parameters (a gait file's), in file order."""
+    return tuple(f.name for f in dataclasses.fields(ModelParams) if f.metadata.get('gait'))
 
 
 def default_config_path() -> Path:
@@ -381,7 +464,47 @@ def load_params(path: Optional[PathLike] = None, **overrides: Any) -> ModelParam
     if unknown:
         raise ParamError(f'unknown model parameter(s): {", ".join(sorted(unknown))}')
     values.update(overrides)
-    missing = [n for n in names() if n not in values]
+    missing = [n for n in required_names() if n not in values]
     if missing:
         raise ParamError(f'{path}: missing parameter(s) {", ".join(missing)}')
     return ModelParams(**values)
+
+
+# --- gait files ----------------------------------------------------------------------------
+def read_gait_file(path: PathLike) -> Dict[str, Any]:
+    """
+    Return the gait parameters of a gait file, as overrides for :func:`load_params`.
+
+    A gait file is a ROS params file whose ``/**: ros__parameters`` section holds only
+    gait design parameters (:func:`gait_names`), so the nodes load it after
+    config/tetrabot.yaml (``--params-file``) and :func:`load_params` through its overrides.
+    """
+    values = {k: v for k, v in read_mapping(path).items() if k not in ROS_NODE_PARAMETERS}
+    other = sorted(set(values) - set(gait_names()))
+    if other:
+        raise ParamError(f'{path}: not gait parameter(s) {", ".join(other)} (a gait file '
+                         f'holds only {", ".join(gait_names())})')
+    return values
+
+
+def _yaml_value(value: Any) -> str:
+    """Return ``value`` as a params file spells it, typed back alike by rcl_scalar."""
+    if isinstance(value, float):
+        return repr(value)
+    text = str(value)
+    return text if rcl_scalar(text) == text else f"'{text}'"
+
+
+def write_gait_file(path: PathLike, params: ModelParams, header: str = '',
+                    which: Optional[Sequence[str]] = None) -> None:
+    """
+    Write ``params``' gait parameters (or the names ``which``) as a ROS params file.
+
+    Floats are written by repr, so :func:`read_gait_file` gives back the same values;
+    ``header`` lines become comments.
+    """
+    lines = [f'# {line}'.rstrip() for line in header.splitlines()]
+    lines += ['/**:', '  ros__parameters:']
+    lines += [f'    {name}: {_yaml_value(getattr(params, name))}'
+              for name in (gait_names() if which is None else which)]
+    Path(path).write_text('\n'.join(lines) + '\n')

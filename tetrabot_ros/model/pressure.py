@@ -22,7 +22,7 @@ the map are parameters (config/tetrabot.yaml); bar here, pascals on topics
 
 from __future__ import annotations
 
-from typing import cast, TYPE_CHECKING
+from typing import cast, Optional, TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
@@ -123,10 +123,18 @@ class PressureMap:
         self.saturations = 0
         self.last_saturated = 0
 
-    def __call__(self, l: npt.ArrayLike) -> FloatArray:  # noqa: E741
-        """Return pressures in bar for ``l`` and count the saturated muscles."""
+    def __call__(self, l: npt.ArrayLike,  # noqa: E741
+                 common: Optional[FloatArray] = None) -> FloatArray:
+        """
+        Return pressures in bar for ``l`` and count the saturated muscles.
+
+        ``common`` [bar], one per limb, is added to the limb's three pressures before the
+        limits (a stiffness change: the differences, so the shape, stay).
+        """
         p = np.multiply(l, self.gain, dtype=float)
         p += self.offset
+        if common is not None:
+            p.reshape(-1, 3)[...] += np.reshape(common, (-1, 1))
         if self.common_mode:
             limbs = p.reshape(-1, 3)
             shift_common_mode(limbs, self.p_min, self.p_max)

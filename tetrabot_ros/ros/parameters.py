@@ -408,7 +408,7 @@ def model_parameters(defaults=None):
     """Return the model parameters' rows: meanings from ModelParams, defaults from the file."""
     defaults = load_params() if defaults is None else defaults
     return tuple(Param(f.name, ros_type(getattr(defaults, f.name)), getattr(defaults, f.name),
-                       None, f.metadata['unit'], f.metadata['description'])
+                       f.metadata.get('limits'), f.metadata['unit'], f.metadata['description'])
                  for f in dataclasses.fields(ModelParams))
 
 

@@ -42,7 +42,7 @@ from ..interfaces import COMMAND_NAMES, LIMB_STATE_NAMES, MODES, PRESSURE_LAYOUT
     stamp_seconds, STATE_NAMES, Topic
 from ..model.gait import Gait, GaitCommand, Mode
 from ..model.kinematics import lengths_from_config, orientations, wrap_angle
-from ..model.params import ModelParams, names, ParamError, read_params_file
+from ..model.params import ModelParams, names, ParamError, read_params_file, required_names
 from ..model.pressure import PA_PER_BAR, PressureMap
 from ..model.topology import CHANNELS
 from ..ros.parameters import GAIT_GENERATOR, JOYSTICK_MAPPER
@@ -103,14 +103,14 @@ class OfflineConfig:
         mapper.update({k: v for k, v in m_values.items() if k in mapper})
         generator.update({k: v for k, v in g_values.items() if k in generator})
         model = {n: g_values[n] for n in names() if n in g_values}
-        missing = [n for n in names() if n not in model]
+        missing = [n for n in required_names() if n not in model]
         if missing:
             raise ParamError(f'missing model parameter(s) {", ".join(missing)}')
-        m_model = {n: m_values.get(n, model[n]) for n in names()}
-        if m_model != model:
+        m_model = {n: m_values.get(n, model[n]) for n in model}
+        if m_model != model or set(m_values) & set(names()) - set(model):
             raise ParamError('joystick_mapper and gait_generator get different model '
-                             'parameters: ' + ', '.join(n for n in names()
-                                                        if m_model[n] != model[n]))
+                             'parameters: ' + ', '.join(n for n in names() if n in m_values
+                                                        and m_values[n] != model.get(n)))
         unknown = set(model_overrides) - set(names())
         if unknown:
             raise ParamError(f'unknown model parameter(s): {", ".join(sorted(unknown))}')

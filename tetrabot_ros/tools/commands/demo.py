@@ -22,6 +22,9 @@ def add_arguments(p):
     p.add_argument('--no-depth', action='store_true', help='leave out the depth pipeline')
     p.add_argument('--backend', choices=BACKENDS, default=BACKENDS[0],
                    help="the driver's backend: sim (the twin node; default) or mock")
+    p.add_argument('--gait', metavar='YAML',
+                   help='gait file (as `tetrabot tune` writes it) the nodes load over '
+                        'config/tetrabot.yaml')
     p.add_argument('--video-fps', type=float, default=DEMO_VIDEO_FPS,
                    help="frames per simulated second of the twin's demo.mp4; 0: no video "
                         '(default %(default)s: each frame costs a render on the CPU)')
@@ -31,4 +34,31 @@ def run(args):
     """Run the demo (:func:`tetrabot_ros.tools.graph.demo.run`); return the exit status."""
     from ..graph.demo import run
 
+    if args.gait:
+        gait_config(args.gait, args.out)
     return run(args)
+
+
+def gait_config(gait, out):
+    """
+    Point the graph at a copy of the config folder whose tetrabot.yaml has ``gait`` applied.
+
+    The graph reads every params file from the folder of $TETRABOT_CONFIG; the copy's
+    tetrabot.yaml is the model file with the gait file's values, the others are links.
+    """
+    import os
+    from pathlib import Path
+
+    from ...model.params import (default_config_path, load_params, names, read_gait_file,
+                                 write_gait_file)
+
+    source = default_config_path()
+    params = load_params(source, **read_gait_file(gait))
+    folder = Path(out, 'config')
+    folder.mkdir(parents=True, exist_ok=True)
+    for path in source.parent.iterdir():
+        link = folder / path.name
+        if path.name != source.name and not link.exists():
+            link.symlink_to(path.resolve())
+    write_gait_file(folder / source.name, params, f'{source} with {gait}', which=names())
+    os.environ['TETRABOT_CONFIG'] = str(folder / source.name)

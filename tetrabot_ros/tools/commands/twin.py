@@ -27,6 +27,9 @@ def add_arguments(p):
     p.add_argument('--scene', help='scene file (YAML boxes at poses; default: flat floor)')
     p.add_argument('--friction', type=float, help='sliding friction (default 1.0)')
     p.add_argument('--config', help='model parameter file (default: config/tetrabot.yaml)')
+    p.add_argument('--gait', metavar='YAML',
+                   help='gait file loaded over the model file (gait_profile and the shaped_* '
+                        'parameters, as `tetrabot tune` writes it)')
     p.add_argument('--json', action='store_true', help='print the numbers as one JSON object')
     p.add_argument('--video', metavar='MP4', help='write a video of the run (OpenCV)')
     p.add_argument('--path', metavar='PNG', help='write the hub path seen from above')
@@ -56,11 +59,11 @@ def add_arguments(p):
 
 def _setup(args):
     from ...model.gait import GaitCommand, Mode
-    from ...model.params import load_params
+    from ...model.params import load_params, read_gait_file
     from ...sim.mjcf import TwinParams
     from ...sim.scene import load_scene
 
-    params = load_params(args.config)
+    params = load_params(args.config, **(read_gait_file(args.gait) if args.gait else {}))
     if args.tau is not None:
         params = params.replace(gait_period_ticks=args.tau)
     if args.pressure_map is not None:
@@ -233,6 +236,7 @@ def _sweep(args, params, twin_params, scene):
 
 def _study(args, params):
     """Run the robustness study (``--randomize``): progress on stderr, the report, a plot."""
+    from ...model.params import gait_names
     from ...sim.study import cases, report, run_study
 
     for flag in ('friction', 'scene', 'topple', 'sweep', 'video', 'path'):
@@ -251,6 +255,7 @@ def _study(args, params):
                                jobs=jobs, on_run=progress))
     numbers['tau_ticks'] = params.gait_period_ticks
     numbers['pressure_map'] = params.pressure_map
+    numbers['gait'] = {name: getattr(params, name) for name in gait_names()}
     numbers['jobs'] = jobs
     plot_study(numbers, args.plot)
     if args.json:
