@@ -58,7 +58,7 @@ setup(
         # The browser operator console (issue 12).
         'console': ['aiohttp>=3.8'],
         # The MuJoCo twin (issue 11).
-        'sim': ['mujoco>=3.1'],
+        'sim': ['mujoco>=3.1', 'cma>=3.3'],
         'test': [
             'pytest>=7',
             'hypothesis>=6.80',
@@ -101,6 +101,8 @@ setup(
             'selenium>=4.10',
             # The MuJoCo twin's tests (issue 11).
             'mujoco>=3.1',
+            # The gait tuner's (CMA-ES).
+            'cma>=3.3',
         ],
     },
     zip_safe=True,

@@ -1,0 +1,58 @@
+"""The gait tuner (tetrabot_ros.sim.tune, ``tetrabot tune``): its score, log, resume, file."""
+
+import json
+
+import pytest
+
+from tetrabot_ros.model.params import load_params, read_gait_file
+from tetrabot_ros.sim.study import Case, Motion, Study
+from tetrabot_ros.sim.tune import named_rate, score, SPEED_SCALE_MM_S, YAW_SCALE_RAD_S
+from tetrabot_ros.tools.cli import main
+
+
+def motion(dx=0.0, dy=0.0, yaw=0.0, seconds=5.0):
+    return Motion(seconds, dx, dy, yaw, max(abs(dx), abs(dy)), 1.0)
+
+
+def test_the_named_way_rate_is_the_named_speed_and_at_most_zero_the_wrong_way():
+    assert named_rate('forward', motion(dx=50.0)) == pytest.approx(10.0 / SPEED_SCALE_MM_S)
+    assert named_rate('backward', motion(dx=-25.0)) == pytest.approx(5.0 / SPEED_SCALE_MM_S)
+    assert named_rate('backward', motion(dx=25.0)) < 0.0
+    assert named_rate('turn_right', motion(yaw=-1.0)) == pytest.approx(0.2 / YAW_SCALE_RAD_S)
+    # yawing the named way while translating too much is not the named way: at most 0
+    assert named_rate('turn_left', motion(dx=100.0, yaw=1.0)) == 0.0
+    assert named_rate('forward', motion(dx=50.0, dy=40.0)) == 0.0
+
+
+def test_the_score_is_the_least_p10_over_the_moving_cases():
+    cases = [Case('forward', 0.08), Case('turn_left', 0.08), Case('stop', 0.0)]
+    rows = [[motion(dx=50.0 + i), motion(yaw=0.5 + 0.1 * i), motion(dx=40.0)]
+            for i in range(10)]
+    study = Study(0, 0.08, [None] * 10, cases, rows, 5.0, 1.0, [], 0.0)
+    assert score(study) == pytest.approx(min(1.0 + 0.9 * 0.02, 1.0 + 0.09 * 2))
+
+
+pytest.importorskip('mujoco')
+pytest.importorskip('cma')
+
+
+@pytest.mark.slow
+def test_a_short_tuner_run_writes_a_gait_file_that_round_trips_and_resumes(tmp_path, capsys):
+    out, log = tmp_path / 'gait.yaml', tmp_path / 'log.jsonl'
+    argv = ['tune', '-o', str(out), '--log', str(log), '--n', '1', '--seconds', '0.5',
+            '--rho', '0.12', '--params', 'shaped_beta', 'shaped_lead_s', '--popsize', '2',
+            '--seed', '3']
+    assert main(argv + ['--evaluations', '3']) == 0
+    lines = [json.loads(line) for line in log.read_text().splitlines()]
+    assert 'header' in lines[0] and [r['i'] for r in lines[1:]] == [0, 1, 2]
+    start, best = lines[1]['score'], max(r['score'] for r in lines[1:])
+    gait = read_gait_file(out)
+    assert gait['gait_profile'] == 'shaped' and best >= start
+    best_x = max(lines[1:], key=lambda r: r['score'])['x']
+    assert load_params(**gait) == load_params(gait_profile='shaped', **best_x)
+    # resumed: the logged three are not run again, one more is
+    assert main(argv + ['--evaluations', '4']) == 0
+    assert len(log.read_text().splitlines()) == 1 + 4
+    assert '1 run now, 3 from the log' in capsys.readouterr().out
+    # a log of another run is refused
+    assert main(argv[:-2] + ['--seed', '4', '--evaluations', '4']) == 1
