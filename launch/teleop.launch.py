@@ -79,6 +79,8 @@ def _tetrabot_nodes(context):
         backend = LaunchConfiguration('backend').perform(context)
         if graph.overrides(executable, switches, backend):
             params.append(graph.overrides(executable, switches, backend))
+        if executable == graph.CLOCK_SOURCE:
+            params.append({'use_sim_time': False})     # the twin is the clock itself
         extra = ({'respawn': True, 'respawn_delay': graph.RESPAWN[executable]}
                  if executable in graph.RESPAWN else {})
         nodes.append(Node(package=PACKAGE, executable=executable, name=executable,

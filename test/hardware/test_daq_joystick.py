@@ -5,8 +5,8 @@ import math
 import pytest
 
 from tetrabot_ros.hardware import BackendError, BackendUnavailable
-from tetrabot_ros.hardware.joystick import (AxisCalibration, create_source, DaqSource,
-                                            FileSource, PatternSource, Sample)
+from tetrabot_ros.hardware.joystick import (aligned_start, AxisCalibration, create_source,
+                                            DaqSource, FileSource, PatternSource, Sample)
 
 
 def test_calibration_maps_1_to_5_volts_onto_minus_one_to_one():
@@ -134,3 +134,9 @@ def test_daq_source_reads_two_trimpots_and_an_active_low_switch(fake_task, monke
 def test_daq_source_needs_two_inputs(fake_task):
     with pytest.raises(BackendUnavailable, match='need 2'):
         DaqSource(ai_channels='Dev1/ai0')
+
+
+def test_a_session_starts_on_the_next_whole_gait_period():
+    assert aligned_start(3.2, 1.0) == 4.0 and aligned_start(5.0, 1.0) == 5.0
+    assert aligned_start(2.9999999999, 1.0) == pytest.approx(3.0)   # float noise: at once
+    assert aligned_start(3.2, 0.0) == 3.2                            # 0: no alignment

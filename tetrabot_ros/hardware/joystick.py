@@ -91,6 +91,13 @@ class PatternSource:
         return Sample(c, c, self.pattern == 'press' and phase < 0.5)
 
 
+def aligned_start(t, step):
+    """Return the first multiple of ``step`` at or after ``t`` (``t`` itself if step is 0)."""
+    if step <= 0:
+        return t
+    return math.ceil(t / step - 1e-9) * step
+
+
 class FileSource:
     """Samples from a CSV file (``t,vx,vy,switch``, t ascending), held and looped."""
 

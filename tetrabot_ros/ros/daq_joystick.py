@@ -11,7 +11,9 @@ one status per trimpot: ERROR with the raw voltage while refused, OK again once
 samples are valid. With start_after_subscribers N, nothing is published until joy has
 N subscribers; the source's clock (a mock session's time) starts then. The session's
 time is the node's clock: with use_sim_time (the twin's /clock) a session plays in
-simulated seconds, its gaits lasting as long in the twin as the file says. source: nidaqmx
+simulated seconds, its gaits lasting as long in the twin as the file says; with
+start_align_s it starts at the next multiple of that (the gait's period: the same gait
+phase at every row in every run). source: nidaqmx
 reads the card (PCI-6221 Dev1/ai0:1 and a digital line); mock plays mock.pattern or
 mock.file (CSV t,vx,vy,switch).
 Parameters: config/daq_joystick.yaml.
@@ -29,7 +31,7 @@ from .lifecycle import ConfigError, run_node
 from .messages import COMMAND_QOS
 from .parameters import DAQ_JOYSTICK, declare_parameters, source_parameters
 from ..hardware import BackendError, BackendUnavailable
-from ..hardware.joystick import AxisCalibration, create_source, SOURCES
+from ..hardware.joystick import aligned_start, AxisCalibration, create_source, SOURCES
 
 AXES = ('x', 'y')
 
@@ -62,6 +64,7 @@ class DaqJoystickNode(Node):
         self.refused = [0] * len(AXES)           # refused samples per trimpot
         self._reported = ([0] * len(AXES), 0)
         self.wait_subscribers = p['start_after_subscribers']
+        self.align = p['start_align_s']
         self._clock = self.get_clock()
         self.t0 = None   # the source's time 0: the first tick (on sim time, of /clock)
         self.pub = self.create_publisher(Joy, 'joy', 10)
@@ -77,11 +80,15 @@ class DaqJoystickNode(Node):
         if self.t0 is None:        # start_after_subscribers: the source's clock starts now
             if self.pub.get_subscription_count() < self.wait_subscribers:
                 return
-            self.t0 = self._now()
+            self.t0 = aligned_start(self._now(), self.align)
             if self.wait_subscribers:
-                self.get_logger().info(f'{self.wait_subscribers} subscriber(s) on joy: started')
+                self.get_logger().info(f'{self.wait_subscribers} subscriber(s) on joy: starting '
+                                       f'at {self.t0:.3f} s')
+        now = self._now()
+        if now < self.t0:
+            return
         try:
-            sample = self.source.sample(self._now() - self.t0)
+            sample = self.source.sample(now - self.t0)
         except BackendError as err:
             self.read_errors += 1
             self.read_error = f'read failed: {err}'

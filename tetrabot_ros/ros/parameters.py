@@ -158,6 +158,10 @@ DAQ_JOYSTICK = (
           'publish nothing until `joy` has this many subscribers, then start the clock of '
           'the source (a mock session plays from its first row for everyone listening); '
           '0: at once'),
+    Param('start_align_s', 'double', 0.0, (0.0, 3600.0), 's',
+          "then start the source's clock at the next multiple of this of the node's clock: "
+          'a session starts at the same phase of a gait of this period in every run '
+          '(`tetrabot demo` sets the gait period); 0: at once'),
     EXECUTOR,
 ) + tuple(row for axis in ('x', 'y') for row in (
     Param(f'{axis}.centre_v', 'double', 3.0, (-10.0, 10.0), 'V',

@@ -49,6 +49,8 @@ from ..model.topology import channel_name, CHANNELS
 _LEVEL = {'ok': DiagnosticStatus.OK, 'warn': DiagnosticStatus.WARN,
           'error': DiagnosticStatus.ERROR, 'stale': DiagnosticStatus.STALE}
 STUCK_LOG_PERIOD_S = 5.0
+#: Period of the wall-clock watchdog that writes and reads while /clock stands still [s].
+WATCHDOG_PERIOD_S = 0.1
 
 
 class WithInfo:
@@ -129,7 +131,7 @@ class PressureDriverNode(Node):
         self.create_timer(1.0 / p['diagnostics_rate_hz'], self._publish_diagnostics)
         # on a clock that stalls the timers above stop: this one, on the wall clock, goes on
         self.diagnostics_period = 1.0 / p['diagnostics_rate_hz']
-        self.create_timer(1.0 / p['rate_hz'], self._on_watchdog,
+        self.create_timer(max(1.0 / p['rate_hz'], WATCHDOG_PERIOD_S), self._on_watchdog,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'backend {self.backend_name}; limits {p["min_pressure_bar"]}..'

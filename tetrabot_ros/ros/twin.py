@@ -55,8 +55,11 @@ from ..model.pressure import PA_PER_BAR
 from ..sim.pacing import CameraGovernor, RealTimeMeter
 from ..vision.frames import image_fields, split_side_by_side
 
-#: Simulated time a step may fall behind the wall before the twin stops catching up [s].
-MAX_LAG_S = 0.25
+#: Simulated time a step may fall behind the wall before the twin stops catching up [s]:
+#: two steps. Catching up would step in a burst, and a graph on the twin's /clock would
+#: tick its timers (the gait's 100 Hz commands) in that burst, faster than the driver's
+#: queue drains; a twin that falls behind runs evenly slower instead.
+MAX_LAG_S = 0.02
 
 
 #: How to get /tf where tf2_msgs is missing (no PyPI wheel of it for the venv build).
@@ -230,8 +233,10 @@ class TwinNode(Node):
                     f'the twin runs slower than real_time_factor {self.rtf}',
                     throttle_duration_sec=10.0)
                 wall0, sim0 = time.monotonic(), self.twin.t
+            # the socket thread answers the driver while MuJoCo steps: a command the gait
+            # sends on this /clock must not wait for the next step to end
+            self.twin.advance(dt, guard=self.lock)
             with self.lock:
-                self.twin.advance(dt)
                 t, wall = self.twin.t, time.monotonic()
                 self.meter.update(t, wall)
                 self.clock_pub.publish(Clock(clock=_stamp(t)))

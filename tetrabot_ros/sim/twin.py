@@ -18,6 +18,7 @@ ground-truth hub pose. Needs the ``mujoco`` package (:func:`import_mujoco` says 
 install it).
 """
 
+import contextlib
 import math
 import os
 
@@ -125,13 +126,21 @@ class Twin:
                              f'[{lo}, {hi}] bar; nothing was applied')
         self.bank.set_target(self.t, p)
 
-    def advance(self, dt):
-        """Simulate ``dt`` seconds; servo targets follow the regulators every ``servo_period``."""
+    def advance(self, dt, guard=None):
+        """
+        Simulate ``dt`` seconds; servo targets follow the regulators every ``servo_period``.
+
+        ``guard``: a lock held while the regulators are read and the targets set, and
+        released while MuJoCo steps, so another thread may command the regulators
+        (:meth:`command`) meanwhile; default none.
+        """
         steps = max(1, int(round(dt / self.model.opt.timestep)))
         chunk = max(1, int(round(self.twin.servo_period / self.model.opt.timestep)))
+        guard = contextlib.nullcontext() if guard is None else guard
         while steps > 0:
             n = min(chunk, steps)
-            self._apply(self.bank.pressure(self.t))
+            with guard:
+                self._apply(self.bank.pressure(self.t))
             self._mj.mj_step(self.model, self.data, nstep=n)
             steps -= n
 

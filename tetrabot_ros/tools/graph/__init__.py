@@ -31,6 +31,11 @@ SWITCHES = {'daq_joystick': False, 'driver': True, 'markers': True, 'depth': Fal
 #: The driver backend whose "hardware" is the twin node: it starts the twin too.
 TWIN_BACKEND = 'sim'
 
+#: The node that publishes /clock: it stamps from its own simulated time and is never
+#: on use_sim_time itself (a node clock on its own /clock would only add a subscription
+#: to the process that steps).
+CLOCK_SOURCE = 'twin'
+
 #: Nodes restarted when they exit, with the delay in s: pressure_driver exits 1 on a
 #: backend loss, and a fresh driver writes the safe pressure at start-up (its only
 #: protection against a SIGKILL, after which the outputs hold their last value).

@@ -17,7 +17,7 @@ import os
 from pathlib import Path
 import time
 
-from . import TWIN_BACKEND
+from . import CLOCK_SOURCE, TWIN_BACKEND
 from .processes import Children, executable, Interrupted
 from ..domains import domain_for_run, loopback_env
 
@@ -61,13 +61,18 @@ def write_overrides(path, session, record_path, rig, twin=None, graph=None, sim_
     rendered stereo clip for stereo_camera, or None; ``twin``: the twin node's
     parameters when the driver's hardware is the twin (backend sim), else None;
     ``graph``: {node: parameters} the graph sets (:func:`tetrabot_ros.tools.graph.overrides`);
-    ``sim_time``: ``use_sim_time`` on every node.
+    ``sim_time``: ``use_sim_time`` on every node. The session starts on a whole gait
+    period of the joystick's clock, so each of its rows lands at the same gait phase in
+    every run.
     """
     import yaml
 
+    from ...model.params import load_params
+
     nodes = dict(graph or {})
     nodes.update({'daq_joystick': {'source': 'mock', 'mock.file': str(session),
-                                   'start_after_subscribers': JOY_SUBSCRIBERS},
+                                   'start_after_subscribers': JOY_SUBSCRIBERS,
+                                   'start_align_s': float(load_params().period)},
                   'pressure_driver': {'backend': 'mock', 'mock.record_path': str(record_path)}})
     if twin is not None:
         nodes['pressure_driver'] = {'backend': TWIN_BACKEND}
@@ -76,6 +81,8 @@ def write_overrides(path, session, record_path, rig, twin=None, graph=None, sim_
         nodes['stereo_camera'] = {'video_file': str(rig['video']),
                                   'left_calibration': str(rig['left']),
                                   'right_calibration': str(rig['right']), 'fps': 30.0}
+    if sim_time:
+        nodes[CLOCK_SOURCE] = dict(nodes.get(CLOCK_SOURCE, {}), use_sim_time=False)
     layers = {'/**': {'ros__parameters': {'use_sim_time': True}}} if sim_time else {}
     layers.update({f'/**/{name}': {'ros__parameters': p} for name, p in nodes.items()})
     Path(path).write_text(yaml.safe_dump(layers, sort_keys=False))
