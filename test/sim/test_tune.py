@@ -6,7 +6,8 @@ import pytest
 
 from tetrabot_ros.model.params import load_params, read_gait_file
 from tetrabot_ros.sim.study import Case, Motion, Study
-from tetrabot_ros.sim.tune import named_rate, score, SPEED_SCALE_MM_S, YAW_SCALE_RAD_S
+from tetrabot_ros.sim.tune import (named_rate, score, SPEED_SCALE_MM_S, tune, TuneConfig,
+                                   YAW_SCALE_RAD_S)
 from tetrabot_ros.tools.cli import main
 
 
@@ -32,6 +33,31 @@ def test_the_score_is_the_least_p10_over_the_moving_cases():
     assert score(study) == pytest.approx(min(1.0 + 0.9 * 0.02, 1.0 + 0.09 * 2))
 
 
+def test_the_tuner_climbs_toward_the_best_gait_of_a_known_landscape(tmp_path):
+    """CMA-ES maximises the score: a forward speed that peaks at lead 0.2 s, beta 1 is found."""
+    pytest.importorskip('cma')
+
+    def study(n, seed, params, rho, seconds, jobs=1):
+        miss = 10.0 * (params.shaped_lead_s - 0.2) ** 2 + 0.05 * (params.shaped_beta - 1) ** 2
+        dx = 5.0 * 12.0 * (1.0 - miss)                         # mm in 5 s: 12 mm/s at best
+        return Study(seed, rho, [None] * n, [Case('forward', rho)],
+                     [[motion(dx=dx)] for _ in range(n)], seconds, 0.0, [], 0.0)
+
+    config = TuneConfig(n=2, evaluations=40, popsize=4, seed=5,
+                        space={'shaped_lead_s': (0.0, 0.3), 'shaped_beta': (-3.0, 3.0)})
+    start = load_params(shaped_lead_s=0.0, shaped_beta=0.0)
+    result = tune(start, config, tmp_path / 'log.jsonl', study=study)
+    assert result.start['x'] == {'shaped_lead_s': 0.0, 'shaped_beta': 0.0}
+    assert result.start['score'] == pytest.approx(0.66)          # 6.6 mm/s at the start
+    assert result.best['score'] > 1.15                            # of the peak's 12 mm/s
+    assert result.best_params.shaped_lead_s == pytest.approx(0.2, abs=0.07)
+    assert result.best_params.shaped_beta == pytest.approx(1.0, abs=1.0)
+    # and it converged there: its last generation is near the peak (a search that ran
+    # away from it would still log a lucky best)
+    logged = [json.loads(line) for line in (tmp_path / 'log.jsonl').read_text().splitlines()]
+    assert min(r['score'] for r in logged[-4:]) > 1.1
+
+
 pytest.importorskip('mujoco')
 pytest.importorskip('cma')
 
@@ -47,7 +73,7 @@ def test_a_short_tuner_run_writes_a_gait_file_that_round_trips_and_resumes(tmp_p
     assert 'header' in lines[0] and [r['i'] for r in lines[1:]] == [0, 1, 2]
     start, best = lines[1]['score'], max(r['score'] for r in lines[1:])
     gait = read_gait_file(out)
-    assert gait['gait_profile'] == 'shaped' and best >= start
+    assert gait['gait_profile'] == 'shaped' and best >= start    # the file holds the best
     best_x = max(lines[1:], key=lambda r: r['score'])['x']
     assert load_params(**gait) == load_params(gait_profile='shaped', **best_x)
     # resumed: the logged three are not run again, one more is

@@ -135,7 +135,7 @@ class Result:
     ran: int
 
 
-def tune(base, config, log_path, on_eval=None):
+def tune(base, config, log_path, on_eval=None, study=run_study):
     """
     Run (or resume) the tuner from ``base`` (ModelParams); return its :class:`Result`.
 
@@ -143,6 +143,7 @@ def tune(base, config, log_path, on_eval=None):
     CMA-ES (``cma``, seeded by ``config.seed``) proposes the rest, up to
     ``config.evaluations``. Each one is appended to the JSON-lines log ``log_path``
     (header first). ``on_eval(record, resumed)`` is called after each evaluation.
+    ``study`` runs one evaluation's study (:func:`~.study.run_study`'s signature).
     """
     import cma
 
@@ -166,9 +167,8 @@ def tune(base, config, log_path, on_eval=None):
             resumed = True
         else:
             wall = time.perf_counter()
-            study = run_study(config.n, config.seed, params, config.rho, config.seconds,
-                              jobs=config.jobs)
-            cases = case_scores(study)
+            cases = case_scores(study(config.n, config.seed, params, config.rho,
+                                      config.seconds, jobs=config.jobs))
             record = {'i': k, 'x': x, 'score': min(cases.values()), 'cases': cases,
                       'wall_s': time.perf_counter() - wall}
             with log.open('a') as f:
