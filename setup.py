@@ -57,8 +57,8 @@ setup(
         'bag': ['mcap>=1.1', 'mcap-ros2-support>=0.5', 'zstandard', 'lz4'],
         # The browser operator console (issue 12).
         'console': ['aiohttp>=3.8'],
-        # The MuJoCo twin (issue 11).
-        'sim': ['mujoco>=3.1', 'cma>=3.3'],
+        # The MuJoCo twin (issue 11); the study on a Dask cluster (`--scheduler`).
+        'sim': ['mujoco>=3.1', 'cma>=3.3', 'dask[distributed]>=2024.1'],
         'test': [
             'pytest>=7',
             'hypothesis>=6.80',
@@ -103,6 +103,8 @@ setup(
             'mujoco>=3.1',
             # The gait tuner's (CMA-ES).
             'cma>=3.3',
+            # The study on a local Dask cluster (test/sim/test_study_distributed.py).
+            'dask[distributed]>=2024.1',
         ],
     },
     zip_safe=True,

@@ -10,18 +10,19 @@ and the 10th, 50th and 90th percentiles of speed, yaw rate and drift (:func:`rep
 
 Sample ``i`` of seed ``s`` is drawn from its own generator (``SeedSequence(s).spawn``), so
 it is the same however many samples are drawn and in whichever process it runs:
-:func:`run_study` gives the same numbers for every ``jobs``. No ROS.
+:func:`run_study` gives the same numbers for every ``jobs``, and on a Dask cluster
+(``scheduler``, :mod:`.executors`). No ROS.
 """
 
-from concurrent.futures import as_completed, ProcessPoolExecutor
+from concurrent.futures import as_completed
 from dataclasses import asdict, dataclass, replace
 import math
-import multiprocessing
 import time
 
 import numpy as np
 
 from .drive import run_gait
+from .executors import open_executor
 from .mjcf import TwinParams
 from ..hardware.mock import MockBackend
 from ..model.gait import GaitCommand, Mode
@@ -264,13 +265,17 @@ class Study:
     wall_s: float        # the whole study
 
 
-def run_study(n, seed, params, rho, seconds, jobs=1, settle_s=1.0, on_run=None):
+def run_study(n, seed, params, rho, seconds, jobs=1, settle_s=1.0, on_run=None,
+              scheduler=None, executor=None):
     """
     Return the :class:`Study` of ``n`` samples (``seed``) of every case at ``rho``, rho_max.
 
     ``jobs`` > 1 runs the (sample, case) runs in that many processes (spawned: no
-    inherited threads); the results do not depend on it. ``on_run(done, total, i, case,
-    motion)`` is called as each run ends, in the calling process.
+    inherited threads); ``scheduler``, a Dask scheduler's address, on its workers
+    instead; ``executor``, an open ``concurrent.futures`` executor (of
+    :func:`~.executors.open_executor`, kept open across studies), in it. The results
+    depend on none of them. ``on_run(done, total, i, case, motion)`` is called as each
+    run ends, in the calling process.
     """
     physics = sample_physics(n, seed)
     todo = cases(rho, params.rho_max)
@@ -286,15 +291,20 @@ def run_study(n, seed, params, rho, seconds, jobs=1, settle_s=1.0, on_run=None):
         if on_run is not None:
             on_run(done, len(jobs_list), i, todo[j], motion)
 
-    if jobs <= 1:
-        for done, job in enumerate(jobs_list, 1):
-            keep(done, _timed_case(job))
+    def run_in(pool):
+        if pool is None:
+            for done, job in enumerate(jobs_list, 1):
+                keep(done, _timed_case(job))
+            return
+        futures = [pool.submit(_timed_case, job) for job in jobs_list]
+        for done, future in enumerate(as_completed(futures), 1):
+            keep(done, future.result())
+
+    if executor is not None:
+        run_in(executor)
     else:
-        context = multiprocessing.get_context('spawn')
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
-            futures = [pool.submit(_timed_case, job) for job in jobs_list]
-            for done, future in enumerate(as_completed(futures), 1):
-                keep(done, future.result())
+        with open_executor(jobs, scheduler) as pool:
+            run_in(pool)
     return Study(seed, rho, physics, todo, motions, seconds, settle_s, cpu,
                  time.perf_counter() - wall)
 

@@ -27,6 +27,7 @@ import time
 
 import numpy as np
 
+from .executors import open_executor
 from .study import moves_named_way, run_study
 from ..model.params import ModelParams
 
@@ -90,9 +91,10 @@ class TuneConfig:
     popsize: int = 0                 # 0: CMA-ES's default, 4 + 3 ln(dimension)
     space: dict = field(default_factory=lambda: dict(SPACE))
     jobs: int = 1
+    scheduler: str = None            # a Dask scheduler's address: the runs go to its workers
 
     def header(self):
-        """Return what a log must agree on to be resumed (everything but the budget, jobs)."""
+        """Return what a log must agree on to be resumed (all but the budget, jobs, scheduler)."""
         return {'n': self.n, 'seed': self.seed, 'rho': self.rho, 'seconds': self.seconds,
                 'sigma0': self.sigma0, 'popsize': self.popsize,
                 'space': {k: list(v) for k, v in self.space.items()}}
@@ -143,7 +145,9 @@ def tune(base, config, log_path, on_eval=None, study=run_study):
     CMA-ES (``cma``, seeded by ``config.seed``) proposes the rest, up to
     ``config.evaluations``. Each one is appended to the JSON-lines log ``log_path``
     (header first). ``on_eval(record, resumed)`` is called after each evaluation.
-    ``study`` runs one evaluation's study (:func:`~.study.run_study`'s signature).
+    ``study`` runs one evaluation's study (:func:`~.study.run_study`'s signature). The
+    runs go to ``config.jobs`` processes or ``config.scheduler``'s Dask workers, opened
+    once for every evaluation (:func:`~.executors.open_executor`).
     """
     import cma
 
@@ -152,6 +156,7 @@ def tune(base, config, log_path, on_eval=None, study=run_study):
     if not logged:
         log.write_text(json.dumps({'header': config.header()}) + '\n')
     records, ran = [], 0
+    where = {}                      # {'executor': the open executor}, if there is one
 
     def evaluate(u):
         nonlocal ran
@@ -168,7 +173,7 @@ def tune(base, config, log_path, on_eval=None, study=run_study):
         else:
             wall = time.perf_counter()
             cases = case_scores(study(config.n, config.seed, params, config.rho,
-                                      config.seconds, jobs=config.jobs))
+                                      config.seconds, jobs=config.jobs, **where))
             record = {'i': k, 'x': x, 'score': min(cases.values()), 'cases': cases,
                       'wall_s': time.perf_counter() - wall}
             with log.open('a') as f:
@@ -180,21 +185,24 @@ def tune(base, config, log_path, on_eval=None, study=run_study):
             on_eval(record, resumed)
         return record['score']
 
-    x0 = to_unit(base, config)
-    evaluate(x0)
-    options = {'seed': config.seed + 1, 'bounds': [0.0, 1.0], 'verbose': -9,
-               'maxfevals': max(config.evaluations - 1, 1)}
-    if config.popsize:
-        options['popsize'] = config.popsize
-    es = cma.CMAEvolutionStrategy(x0, config.sigma0, options)
-    while len(records) < config.evaluations and not es.stop():
-        asked = es.ask()
-        left = config.evaluations - len(records)
-        if len(asked) > left:   # the budget ends inside a generation: no update
-            for u in asked[:left]:
-                evaluate(u)
-            break
-        es.tell(asked, [-evaluate(u) for u in asked])
+    with open_executor(config.jobs, config.scheduler) as pool:
+        if pool is not None:
+            where['executor'] = pool
+        x0 = to_unit(base, config)
+        evaluate(x0)
+        options = {'seed': config.seed + 1, 'bounds': [0.0, 1.0], 'verbose': -9,
+                   'maxfevals': max(config.evaluations - 1, 1)}
+        if config.popsize:
+            options['popsize'] = config.popsize
+        es = cma.CMAEvolutionStrategy(x0, config.sigma0, options)
+        while len(records) < config.evaluations and not es.stop():
+            asked = es.ask()
+            left = config.evaluations - len(records)
+            if len(asked) > left:   # the budget ends inside a generation: no update
+                for u in asked[:left]:
+                    evaluate(u)
+                break
+            es.tell(asked, [-evaluate(u) for u in asked])
     best = max(records, key=lambda r: r['score'])
     return Result(records[0], best, base.replace(gait_profile='shaped', **best['x']),
                   len(records), ran)

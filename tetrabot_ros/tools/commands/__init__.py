@@ -42,6 +42,28 @@ def regex(text):
     return text
 
 
+def scheduler_address(text):
+    """Return ``text`` if it is a Dask scheduler's address and distributed is installed."""
+    from ...sim.executors import import_distributed
+
+    if '://' not in text or not text.split('://', 1)[1]:
+        raise argparse.ArgumentTypeError(f'{text!r} is not a scheduler address: give '
+                                         'PROTOCOL://HOST:PORT, e.g. tcp://10.0.0.5:8786')
+    try:
+        import_distributed()
+    except ImportError as err:
+        raise argparse.ArgumentTypeError(str(err))
+    return text
+
+
+def add_scheduler_argument(parser, what):
+    """Add ``--scheduler``: ``what`` (e.g. 'the runs') go to that Dask scheduler's workers."""
+    parser.add_argument('--scheduler', type=scheduler_address, metavar='tcp://HOST:PORT',
+                        help=f'run {what} on the workers of this Dask scheduler (`dask '
+                             'scheduler`; docs/twin_study.md, "On a cluster") instead of '
+                             '--jobs local processes; the results are the same')
+
+
 #: The gait modes as ``--mode`` takes them (the values of model.gait.Mode).
 MODES = ('forward', 'backward', 'turn_left', 'turn_right', 'stop')
 

@@ -10,7 +10,7 @@ command given the log resumes. Writes the best as a gait file.
 
 import sys
 
-from . import positive_float, positive_int
+from . import add_scheduler_argument, positive_float, positive_int
 
 
 def add_arguments(p):
@@ -42,6 +42,7 @@ def add_arguments(p):
                         'tetrabot_ros.sim.tune.SPACE)')
     p.add_argument('--jobs', type=positive_int, default=1,
                    help='processes per study (default %(default)s)')
+    add_scheduler_argument(p, "every evaluation's runs")
 
 
 def run(args):
@@ -57,7 +58,8 @@ def run(args):
     space = {name: SPACE[name] for name in (args.params or SPACE)}
     config = TuneConfig(n=args.n, seed=args.seed, rho=args.rho, seconds=args.seconds,
                         evaluations=args.evaluations, sigma0=args.sigma0,
-                        popsize=args.popsize or 0, space=space, jobs=args.jobs)
+                        popsize=args.popsize or 0, space=space, jobs=args.jobs,
+                        scheduler=args.scheduler)
     best = [None]
 
     def progress(record, resumed):
@@ -71,7 +73,8 @@ def run(args):
 
     print(f'# {config.evaluations} evaluations of {config.n} samples (seed {config.seed}) x '
           f'every mode, {config.seconds:g} s each; searching {", ".join(space)}; log '
-          f'{args.log}', file=sys.stderr, flush=True)
+          f'{args.log}' + (f'; on the Dask scheduler {args.scheduler}' if args.scheduler
+                           else ''), file=sys.stderr, flush=True)
     result = tune(base, config, args.log, on_eval=progress)
     command = ' '.join(['tetrabot tune', *sys.argv[2:]]) if len(sys.argv) > 2 else \
         'tetrabot tune'

@@ -13,7 +13,7 @@ import math
 import os
 import sys
 
-from . import add_gait_command, positive_int
+from . import add_gait_command, add_scheduler_argument, positive_int
 
 FIELDS = ('dx_m', 'dy_m', 'yaw_rad', 'speed_m_s', 'upright', 'saturated_ticks', 'rtf')
 
@@ -52,6 +52,7 @@ def add_arguments(p):
     p.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
                    help='with --randomize: processes to run the samples in (default: the '
                         'CPU count); the results do not depend on it')
+    add_scheduler_argument(p, "--randomize's runs")
     p.add_argument('--plot', metavar='PNG', default='twin_study.png',
                    help='with --randomize: the picture of the speed and yaw rate '
                         'distributions per mode (default twin_study.png)')
@@ -111,6 +112,8 @@ def run(args):
     from ...sim.video import VideoWriter
 
     params, twin_params, scene, command = _setup(args)
+    if args.scheduler and not args.randomize:
+        raise ValueError('--scheduler runs the study: give --randomize N too')
     if args.randomize:
         return _study(args, params)
     if args.topple:
@@ -244,19 +247,22 @@ def _study(args, params):
             raise ValueError(f'--randomize runs its own twins (friction sampled, no scene, '
                              f'no video or path); drop --{flag}')
     jobs = min(args.jobs, args.randomize * len(cases(args.rho, params.rho_max)))
+    where = f'on the Dask scheduler {args.scheduler}' if args.scheduler else \
+        f'{jobs} process(es)'
 
     def progress(done, total, i, case, motion):
         print(f'[{done}/{total}] sample {i} {case.label:18s} {motion.speed(case.mode):+8.2f} '
               f'mm/s {motion.yaw_rate:+7.3f} rad/s', file=sys.stderr, flush=True)
 
     print(f'# {args.randomize} samples (seed {args.seed}) x every mode, {args.seconds:g} s '
-          f'each, {jobs} process(es)', file=sys.stderr, flush=True)
+          f'each, {where}', file=sys.stderr, flush=True)
     numbers = report(run_study(args.randomize, args.seed, params, args.rho, args.seconds,
-                               jobs=jobs, on_run=progress))
+                               jobs=jobs, on_run=progress, scheduler=args.scheduler))
     numbers['tau_ticks'] = params.gait_period_ticks
     numbers['pressure_map'] = params.pressure_map
     numbers['gait'] = {name: getattr(params, name) for name in gait_names()}
     numbers['jobs'] = jobs
+    numbers['scheduler'] = args.scheduler
     plot_study(numbers, args.plot)
     if args.json:
         print(json.dumps(numbers))
