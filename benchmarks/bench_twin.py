@@ -63,20 +63,27 @@ class Clock:
                 sim_s / (time.perf_counter() - self.wall))
 
 
-def twin_run(seconds, camera):
+def nominal_twin():
+    """Return the twin of the model file's parameters and the nominal physics."""
+    from tetrabot_ros.model.params import load_params
+    from tetrabot_ros.sim.twin import Twin
+
+    return Twin(load_params())
+
+
+def twin_run(seconds, camera, make_twin=nominal_twin, command=None):
     """
     Return (rtf, pair_ms, log, final qpos) of one gait run of ``seconds`` after the settle.
 
+    The twin is ``make_twin()``, the command ``command`` (default forward at rho 0.08 m).
     ``rtf`` is :meth:`Clock.rtf` of the whole run (settle included); ``log`` holds the
     servo targets and stiffnesses of every servo period, for the baseline.
     """
     from tetrabot_ros.model.gait import GaitCommand, Mode
-    from tetrabot_ros.model.params import load_params
     from tetrabot_ros.sim.drive import run_gait
-    from tetrabot_ros.sim.twin import Twin
 
-    params = load_params()
-    twin = Twin(params)
+    twin = make_twin()
+    params = twin.params
     log = []
     apply = twin._apply
 
@@ -97,7 +104,7 @@ def twin_run(seconds, camera):
     if camera:
         twin.stereo_frame()             # start the renderer outside the timed part
     clock = Clock()
-    run_gait(twin, GaitCommand(Mode.FORWARD, 0.08, 0.08), seconds,
+    run_gait(twin, command or GaitCommand(Mode.FORWARD, 0.08, 0.08), seconds,
              on_tick=render if camera else None)
     rtf = clock.rtf(twin.t)
     qpos = twin.data.qpos.copy()
@@ -106,12 +113,9 @@ def twin_run(seconds, camera):
     return rtf, pair_ms, log, qpos
 
 
-def bare_run(log, qpos):
+def bare_run(log, qpos, make_twin=nominal_twin):
     """Return the rtf of bare mj_step replaying ``log``; exit if it ends elsewhere."""
-    from tetrabot_ros.model.params import load_params
-    from tetrabot_ros.sim.twin import Twin
-
-    twin = Twin(load_params())        # the same model and start state as the twin run
+    twin = make_twin()                # the same model and start state as the twin run
     mujoco, model, data = twin._mj, twin.model, twin.data
     n = int(round(twin.twin.servo_period / model.opt.timestep))
     mj_step, ctrl = mujoco.mj_step, data.ctrl
