@@ -21,7 +21,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
 from launch.conditions import IfCondition
 from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node, PushRosNamespace, SetParameter
+from launch_ros.actions import Node, PushRosNamespace
 from tetrabot_ros.tools import graph
 import yaml
 
@@ -61,8 +61,8 @@ def _is_true(context, name):
     return LaunchConfiguration(name).perform(context).lower() in ('true', '1', 'yes')
 
 
-def _tetrabot_nodes(context):
-    """Return the Node actions of the graph's enabled nodes."""
+def _tetrabot_nodes(context, sim_time):
+    """Return the Node actions of the graph's enabled nodes; ``sim_time``: on /clock."""
     config_dir = os.path.join(get_package_share_directory(PACKAGE), 'config')
     switches = {name: _is_true(context, name) for name in graph.SWITCHES}
     nodes = []
@@ -79,8 +79,8 @@ def _tetrabot_nodes(context):
         backend = LaunchConfiguration('backend').perform(context)
         if graph.overrides(executable, switches, backend):
             params.append(graph.overrides(executable, switches, backend))
-        if executable == graph.CLOCK_SOURCE:
-            params.append({'use_sim_time': False})     # the twin is the clock itself
+        # the twin is the clock itself; a params file, as -p would not outrank the files
+        params.append({'use_sim_time': sim_time and executable != graph.CLOCK_SOURCE})
         extra = ({'respawn': True, 'respawn_delay': graph.RESPAWN[executable]}
                  if executable in graph.RESPAWN else {})
         nodes.append(Node(package=PACKAGE, executable=executable, name=executable,
@@ -96,9 +96,9 @@ def _graph(context):
     joy = Node(package='joy', executable='joy_node', name='joy_node',
                parameters=[{'device_id': LaunchConfiguration('joy_device'),
                             # repeat a held stick: joystick_mapper stops after joy_timeout
-                            'autorepeat_rate': 20.0}],
+                            'autorepeat_rate': 20.0, 'use_sim_time': sim_time}],
                condition=IfCondition(LaunchConfiguration('joy')), output='screen')
-    return [SetParameter(name='use_sim_time', value=sim_time), joy] + _tetrabot_nodes(context)
+    return [joy] + _tetrabot_nodes(context, sim_time)
 
 
 def generate_launch_description():

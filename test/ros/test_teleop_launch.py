@@ -12,6 +12,7 @@ import ast
 import importlib.metadata
 import importlib.util
 import json
+import os
 from pathlib import Path
 import statistics
 import uuid
@@ -72,8 +73,11 @@ def test_teleop_config_has_a_section_per_teleop_node():
     assert set(console['/**/joystick_mapper']['ros__parameters']) <= set(mapper)
 
 
-def test_launch_description_builds():
+def test_launch_description_builds(tmp_path_factory, monkeypatch):
     labpc.ros2_path()
+    env = labpc.lab_env(labpc.workspace(tmp_path_factory), os.environ)
+    monkeypatch.setenv('AMENT_PREFIX_PATH', env['AMENT_PREFIX_PATH'])   # the share/ found
+    from launch import LaunchContext
     from launch.actions import DeclareLaunchArgument, GroupAction, OpaqueFunction
     from launch_ros.actions import Node
 
@@ -84,9 +88,14 @@ def test_launch_description_builds():
     declared = {e.name for e in description.entities if isinstance(e, DeclareLaunchArgument)}
     assert declared == {name for name, _, _ in module.ARGUMENTS}
     group = [e for e in description.entities if isinstance(e, GroupAction)][0]
-    subs = group.get_sub_entities()
-    assert any(isinstance(e, Node) for e in subs)              # joy_node
-    assert any(isinstance(e, OpaqueFunction) for e in subs)    # the graph's nodes
+    graph_fn = [e for e in group.get_sub_entities() if isinstance(e, OpaqueFunction)]
+    assert len(graph_fn) == 1                                 # the graph, chosen at launch
+    context = LaunchContext()                                  # the arguments' defaults
+    context.launch_configurations.update({name: default for name, default, _ in
+                                          module.ARGUMENTS})
+    entities = graph_fn[0].execute(context)
+    names = [e.node_executable for e in entities if isinstance(e, Node)]
+    assert names[0] == 'joy_node' and 'gait_generator' in names and 'twin' not in names
 
 
 NAMESPACE = 'robot1'
@@ -198,7 +207,14 @@ def test_launch_case_runs_every_node_at_100_hz_and_stops_on_ctrl_c(
             g.launch.output()
     commands, limbs, hz = g.rates(ros_node)
     print(f'{case}: ros2 topic hz {hz} Hz')
-    print(f'{case}: {_check_rate("pressure/command", commands)} by source timestamps')
+    if switches.get('twin'):
+        # on the twin's /clock: 100 Hz of simulated time, the header stamps' time base;
+        # the source timestamps are wall time, 100 Hz times however fast the twin steps
+        assert limbs[-1][1] < 1e6, f'limb_states stamped {limbs[-1][1]} s: not the twin time'
+        wall = labpc.mean_rate(commands)
+        print(f'{case}: pressure/command {wall:.2f} Hz of wall time by source timestamps')
+    else:
+        print(f'{case}: {_check_rate("pressure/command", commands)} by source timestamps')
     print(f'{case}: {_check_rate("limb_states", limbs)} by header stamps')
     g.interrupt()
 

@@ -202,7 +202,15 @@ class GaitGeneratorNode(Node):
         self.timer.reset()
 
     def _step(self, t):
-        """Step the core into the serialized messages and publish them (nothing converted)."""
+        """
+        Step the core into the serialized messages and publish them (nothing converted).
+
+        A clock that has not advanced since the last step steps nothing: on the twin's
+        /clock (10 ms a message) a changed command and the timer meet on one clock value,
+        and the change is then stepped at the next one.
+        """
+        if self.core.t_last_step is not None and t <= self.core.t_last_step:
+            return
         out = self.core.step(t, self._into)
         self._pressure.publish(self.pub_pressure)
         sec, nanosec = seconds_stamp(t)
