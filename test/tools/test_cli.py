@@ -25,7 +25,8 @@ def test_every_subcommand_module_follows_the_convention(name):
                              + (['--images', 'x'] if name == 'calibrate' else []))
     assert args.func is module.run
     summary, _ = cli.describe(module)
-    assert summary in parser.format_help()
+    # argparse wraps to the terminal's width, at spaces and after hyphens
+    assert ''.join(summary.split()) in ''.join(parser.format_help().split())
 
 
 def test_every_help_answers_without_rclpy_numpy_or_opencv():
