@@ -15,12 +15,17 @@ Parameters are declared, and the type of every value given for them checked, by
 layers of the command line (:func:`tetrabot_ros.model.params.ros_arg_layers`).
 A node that must stop by itself (its hardware is gone) sets ``exit_code``; the
 loop ends, ``on_shutdown()`` runs and the executable exits with that status.
+A stop that hangs (a callback, the executor or rmw that does not return) must not
+leave the process behind: once a stop signal arrives or the loop ends, the process
+has :data:`SHUTDOWN_DEADLINE_S` to finish; then ``faulthandler`` prints every
+thread's stack to stderr (the node's log) and exits with status 1.
 Every node declares the one ``executor`` parameter (``parameters.EXECUTOR``: events or
 single) and is spun on the executor it names (:func:`~tetrabot_ros.ros.session.executor_for`),
 or on the one its ``make_executor()`` method returns.
 """
 
 import contextlib
+import faulthandler
 import sys
 import threading
 
@@ -28,6 +33,9 @@ from .parameters import check_overrides, ConfigError, LAYERS
 from ..signals import routed
 
 __all__ = ['ConfigError', 'run_node']
+
+#: Seconds a node has from a stop signal (or the end of its loop) to exit (docstring).
+SHUTDOWN_DEADLINE_S = 10.0
 
 
 def _rcl_message(err):
@@ -61,8 +69,19 @@ def run_node(make_node, argv=None, doc=''):
         return 0
     stop = threading.Event()
     status = 0
+    armed = []
+
+    def arm_deadline():
+        if not armed:
+            armed.append(True)
+            faulthandler.dump_traceback_later(SHUTDOWN_DEADLINE_S, exit=True)
+
+    def on_stop(*_):
+        arm_deadline()
+        stop.set()
+
     try:
-        with routed(lambda *_: stop.set()), contextlib.ExitStack() as stack:
+        with routed(on_stop), contextlib.ExitStack() as stack:
             try:
                 stack.enter_context(initialised(argv))
             except rclpy_implementation.RCLError as err:
@@ -73,10 +92,12 @@ def run_node(make_node, argv=None, doc=''):
                 while (not stop.is_set() and rclpy.ok()
                        and getattr(node, 'exit_code', None) is None):
                     executor.spin_once(timeout_sec=0.05)
+                arm_deadline()
                 status = getattr(node, 'exit_code', None) or 0
     except (ConfigError, InvalidParameterTypeException, InvalidParameterValueException) as err:
         print(f'[FATAL] {err}', file=sys.stderr)
         status = 2
     finally:
+        faulthandler.cancel_dump_traceback_later()
         LAYERS.clear()
     return status

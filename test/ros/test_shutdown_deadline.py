@@ -1,0 +1,50 @@
+"""
+A node whose stop hangs still exits: run_node's shutdown deadline (faulthandler).
+
+A node process of run_node whose ``on_shutdown`` never returns gets SIGTERM; it must
+exit with status 1 soon after the deadline (set to 1 s here) and leave every thread's
+stack in its log, naming the call that hung.
+"""
+
+import signal
+import sys
+import textwrap
+
+import pytest
+from tetrabot_ros.tools.graph import processes
+
+SCRIPT = textwrap.dedent("""
+    import sys, threading
+    from rclpy.node import Node
+    from tetrabot_ros.ros import lifecycle
+
+    lifecycle.SHUTDOWN_DEADLINE_S = 1.0
+
+    class Stuck(Node):
+        def __init__(self):
+            super().__init__('stuck_on_shutdown')
+            print('spinning', flush=True)
+
+        def on_shutdown(self):
+            threading.Event().wait()   # never returns
+
+    sys.exit(lifecycle.run_node(Stuck, [sys.argv[0]]))
+""")
+
+
+@pytest.mark.ros
+def test_a_node_whose_shutdown_hangs_exits_at_the_deadline_with_its_stacks(ros_env, tmp_path):
+    log = tmp_path / 'stuck.log'
+    proc = processes.start([sys.executable, '-c', SCRIPT], log=log, env=ros_env)
+    try:
+        assert processes.wait_for(lambda: 'spinning' in log.read_text()
+                                  or proc.poll() is not None, 30), log.read_text()
+        assert proc.poll() is None, log.read_text()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=20) == 1, log.read_text()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = log.read_text()
+    assert 'Timeout (0:00:01)!' in out and 'in on_shutdown' in out, out
