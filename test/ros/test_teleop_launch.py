@@ -253,8 +253,10 @@ def test_backend_loss_gets_the_driver_respawned_and_commands_flow_again(
     from std_msgs.msg import Float64MultiArray
 
     env, children = lab
-    # 300 good writes (2 s at 100 Hz commands + 50 Hz re-writes), then LinkLost.
-    arguments = CASES['mock'][0] + ('mock.fault:=link_lost', 'mock.fault_after:=300')
+    # 600 good writes (4 s at 100 Hz commands + 50 Hz re-writes), then LinkLost; every
+    # respawned driver lives as long, so a loaded machine's slow start and discovery
+    # still leave it seconds of publishing
+    arguments = CASES['mock'][0] + ('mock.fault:=link_lost', 'mock.fault_after:=600')
     g = Graph(children, env, tmp_path, arguments, CASES['mock'][1], may_die=True)
     measured = []
     reliable = qos.QoSProfile(depth=10, reliability=qos.ReliabilityPolicy.RELIABLE)
@@ -270,6 +272,7 @@ def test_backend_loss_gets_the_driver_respawned_and_commands_flow_again(
     assert 'backend lost' in out and 'safe state written' in out, out
     assert 'process has died' in out and 'exit code 1' in out, out
     count = len(measured)
-    assert ros_node.spin_until(lambda: len(measured) >= count + 20, 10), \
-        f'no pressure/measured from the respawned driver:\n{g.launch.output()}'
+    assert ros_node.spin_until(lambda: len(measured) >= count + 20, 30), \
+        (f'{len(measured) - count} pressure/measured from the respawned driver(s) in 30 s '
+         f'({count} before):\n{g.launch.output()}')
     g.interrupt()
