@@ -33,5 +33,6 @@
     shaped_lean_backward_rho: 0.0
     shaped_stiffness_bar: 0.0
     shaped_stiffness_stance_bar: 0.0
+    shaped_curve_steer: 0.0
     shaped_lead_s: 0.0
     shaped_lag_s: 0.0

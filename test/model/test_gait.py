@@ -263,7 +263,8 @@ SHAPED = P.replace(gait_profile='shaped', shaped_tau_forward_ticks=80.0,
                    shaped_beta_turn_step=2.0, shaped_press=0.3, shaped_lift=0.7,
                    shaped_stroke=1.3, shaped_duty=0.62, shaped_lean_forward_rho=0.03,
                    shaped_lean_backward_rho=-0.02, shaped_stiffness_bar=0.4,
-                   shaped_stiffness_stance_bar=-0.3, shaped_lead_s=0.05, shaped_lag_s=0.08)
+                   shaped_stiffness_stance_bar=-0.3, shaped_curve_steer=0.8, shaped_lead_s=0.05,
+                   shaped_lag_s=0.08)
 
 
 def test_the_paper_profile_is_the_default_and_ignores_the_shaped_parameters():
@@ -321,6 +322,24 @@ def test_shaped_mirrors_start_alike():
                 assert out_a.phi[[0, 1, 2, 3]] == pytest.approx(out_b.phi[[0, 1, 3, 2]])
             else:   # the stroke reversed: the same phi, theta mirrored in y
                 assert out_a.phi == pytest.approx(out_b.phi)
+
+
+def test_shaped_curves_steer_with_the_front_limb_on_the_turns_path():
+    """Turning while moving, the front limb turns toward the slower side (reversed backward)."""
+    turn_left = targets(GaitCommand(Mode.TURN_LEFT, 0.05, 0.05), SHAPED)[1][1]
+    turn_right = targets(GaitCommand(Mode.TURN_RIGHT, 0.05, 0.05), SHAPED)[1][1]
+    for mode, left_slower, pattern in ((Mode.FORWARD, True, turn_left),
+                                       (Mode.FORWARD, False, turn_right),
+                                       (Mode.BACKWARD, True, turn_right),
+                                       (Mode.BACKWARD, False, turn_left)):
+        rho3, rho4 = (0.04, 0.1) if left_slower else (0.1, 0.04)
+        front = targets(GaitCommand(mode, rho3, rho4), SHAPED)[1]
+        assert front == (pytest.approx(0.8 * 0.06), pattern)
+    hard = SHAPED.replace(shaped_curve_steer=3.0)
+    assert targets(GaitCommand(Mode.FORWARD, 0.0, 1.0), hard)[1][0] == SHAPED.rho_max
+    assert targets(GaitCommand(Mode.FORWARD, 0.07, 0.07), SHAPED)[1] == (0.0, None)
+    off = SHAPED.replace(shaped_curve_steer=0.0)
+    assert targets(GaitCommand(Mode.FORWARD, 0.04, 0.1), off)[1] == (0.0, None)
 
 
 def test_shaped_rest_is_the_straight_limb_at_any_phase():

@@ -29,9 +29,9 @@ SECONDS = {100: 5.0, 400: 12.0}
 
 
 @lru_cache(maxsize=None)
-def run(mode, rho_left, rho_right, tau, seconds=None):
-    """Return (Run, summary) of one gait in the twin, cached across tests."""
-    params = load_params().replace(gait_period_ticks=float(tau))
+def run(mode, rho_left, rho_right, tau, seconds=None, gait=()):
+    """Return (Run, summary) of one gait in the twin, cached; ``gait``: (name, value) pairs."""
+    params = load_params().replace(gait_period_ticks=float(tau), **dict(gait))
     twin = Twin(params)
     result = run_gait(twin, GaitCommand(Mode(mode), rho_left, rho_right),
                       seconds or SECONDS[tau])
@@ -88,6 +88,20 @@ def test_turns_spin_the_named_way_in_place_and_mirror(tau):
 def test_turning_while_moving_curves_to_the_commanded_side_mirrored(tau):
     _, left = run('forward', 0.04, 0.10, tau)       # smaller left stride: curve left
     _, right = run('forward', 0.10, 0.04, tau)
+    assert left['dx_m'] > 0.01 and left['yaw_rad'] > math.radians(3), left
+    assert right['dx_m'] > 0.01 and right['yaw_rad'] < -math.radians(3), right
+    for key, sign in (('dx_m', 1), ('dy_m', -1), ('yaw_rad', -1)):
+        assert abs(left[key] - sign * right[key]) <= 0.1 * abs(left[key]) + 1e-4, key
+
+
+#: The shaped profile at the paper's tau with the front limb steering in curves.
+STEERING = (('gait_profile', 'shaped'), ('shaped_curve_steer', 1.0))
+
+
+def test_the_front_limb_steers_a_curve_to_the_commanded_side_at_tau_100():
+    """What the paper's curve lacks at tau = 100 (the xfail above), a steering front limb gives."""
+    _, left = run('forward', 0.04, 0.10, 100, gait=STEERING)
+    _, right = run('forward', 0.10, 0.04, 100, gait=STEERING)
     assert left['dx_m'] > 0.01 and left['yaw_rad'] > math.radians(3), left
     assert right['dx_m'] > 0.01 and right['yaw_rad'] < -math.radians(3), right
     for key, sign in (('dx_m', 1), ('dy_m', -1), ('yaw_rad', -1)):

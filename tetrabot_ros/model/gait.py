@@ -24,7 +24,8 @@ starts at (its phase restarts while it rests, so a command starts at the same po
 the path whenever it comes), the right limb's and the turning limbs' phase offsets
 beta, a closed path in the limb frame (x toward the floor: stance down, swing lifted;
 y the stroke) with a duty warp, the CoG lean per direction, common-mode pressure
-(stiffness) per phase, and feed-forward of the regulator lag. Every shaped term scales
+(stiffness) per phase, the front limb steering while turning on the move, and
+feed-forward of the regulator lag. Every shaped term scales
 with rho, so at rho = 0 the pose is the straight limb whatever the phase, and the
 transitions stay continuous as in ``paper``.
 """
@@ -156,7 +157,8 @@ def shaped_targets(command: GaitCommand,
     last rested (plus ``shaped_lead_s``). The right limb mirrors the left (m = -1);
     backward is forward with the stroke reversed (d = -1) and turn_right is turn_left
     mirrored, from the first tick: a mirror image runs the path backward from the mirrored
-    start. The lean (spin 0) holds the body tip at (rho cos beta, rho sin beta).
+    start. The lean (spin 0) holds the body tip at (rho cos beta, rho sin beta). Turning
+    while moving, the front limb steers on the turn's path (:func:`_steer`).
     """
     p = params
     rest: Target = (0.0, None)
@@ -171,7 +173,7 @@ def shaped_targets(command: GaitCommand,
         if lean_rho != 0.0 and max(rho3, rho4) > 0.0:
             toward_x = (lean_rho > 0.0) == forward
             lean = (abs(lean_rho), (1.0, 1.0, 0.0 if toward_x else math.pi, 0.0, 1.0))
-        return (lean, rest,
+        return (lean, _steer(rho4 - rho3, forward, p),
                 (rho3, (1.0, d, p.shaped_beta, 1.0, period)),
                 (rho4, (-1.0, d, p.shaped_beta + p.shaped_beta_right, 1.0, period)))
     if mode in (Mode.TURN_LEFT, Mode.TURN_RIGHT):
@@ -186,6 +188,23 @@ def shaped_targets(command: GaitCommand,
         return (rest, (rho, (1.0, d, beta, 1.0, period)), (rho, (1.0, d, side[0], 1.0, period)),
                 (rho, (1.0, d, side[1], 1.0, period)))
     return (rest, rest, rest, rest)
+
+
+def _steer(difference: float, forward: bool, p: ModelParams) -> Target:
+    """
+    Return the front role's target while crawling: the in-place turn's path, or rest.
+
+    Turning while moving (``difference`` = rho4 - rho3 != 0) runs the front limb on the
+    turn's path (:func:`shaped_targets`, d -1 left) at ``shaped_curve_steer`` times
+    |difference| (at most rho_max), toward the slower limb's side going forward and the
+    other way going backward, as a differential drive reversing.
+    """
+    rho = min(p.shaped_curve_steer * abs(difference), p.rho_max)
+    if rho == 0.0:
+        return (0.0, None)
+    left = (difference > 0.0) == forward
+    return (rho, (1.0, -1.0 if left else 1.0, p.shaped_beta_turn, 1.0,
+                  p.shaped_tau_turn_ticks * p.tick))
 
 
 def targets(command: GaitCommand, params: ModelParams) -> Tuple[Target, Target, Target, Target]:

@@ -147,6 +147,10 @@ class ModelParams:
     shaped_stiffness_stance_bar: float = _gait_param(
         0.0, 'bar', (-1.0, 1.0), _SHAPED + 'common-mode pressure added in stance and taken '
         'away in swing, at rho_max (in proportion to rho)')
+    shaped_curve_steer: float = _gait_param(
+        0.0, '', (0.0, 3.0), _SHAPED + 'turning while moving: the front limb runs the in-place '
+        "turn's path toward the slower limb's side at this many times the two radii's "
+        'difference (0: it rests, as the paper)')
     shaped_lead_s: float = _gait_param(
         0.0, 's', (0.0, 0.5), _SHAPED + 'each path commanded this far ahead in time (the '
         'identified delay of regulator and limb)')

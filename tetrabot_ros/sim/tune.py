@@ -49,6 +49,7 @@ SPACE = {
     'shaped_lean_forward_rho': (-0.08, 0.08),
     'shaped_lean_backward_rho': (-0.08, 0.08),
     'shaped_stiffness_bar': (-0.5, 0.5),
+    'shaped_curve_steer': (0.0, 2.0),
     'shaped_lead_s': (0.0, 0.3),
 }
 
