@@ -108,6 +108,24 @@ def test_the_front_limb_steers_a_curve_to_the_commanded_side_at_tau_100():
         assert abs(left[key] - sign * right[key]) <= 0.1 * abs(left[key]) + 1e-4, key
 
 
+def test_shaped_turns_mirror_from_the_first_tick():
+    """
+    Over the first period after the command the shaped turns are mirrors in the twin.
+
+    The paper's turn_right is turn_left's mirror half a period later: over the first
+    second they yaw -0.047 and -0.362 rad; the shaped profile's start where the mirror
+    does (docs/gait_search.md).
+    """
+    shaped = (('gait_profile', 'shaped'),)
+    _, left = run('turn_left', 0.08, 0.08, 100, seconds=1.0, gait=shaped)
+    _, right = run('turn_right', 0.08, 0.08, 100, seconds=1.0, gait=shaped)
+    assert abs(left['yaw_rad']) > 0.01, left
+    # measured here: equal to 3e-8 of the yaw; the bound leaves the float rounding of
+    # another CPU's contact solver room, far under the paper's 0.3 rad difference
+    assert abs(left['yaw_rad'] + right['yaw_rad']) <= 1e-3 * abs(left['yaw_rad']), (left, right)
+    assert abs(left['dy_m'] + right['dy_m']) <= 1e-5, (left, right)
+
+
 @pytest.mark.parametrize('tau', [100, 400])
 def test_stop_does_not_drift(tau):
     result, s = run('stop', 0.08, 0.08, tau, seconds=10.0)
