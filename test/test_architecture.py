@@ -30,7 +30,7 @@ ALLOWED = {
     'bag': {'bag', 'install_hint'},
     'install_hint': set(),
     'signals': set(),
-    'sim': {'model', 'interfaces', 'hardware', 'vision', 'sim', 'install_hint'},
+    'sim': {'model', 'interfaces', 'hardware', 'vision', 'sim', 'install_hint', 'signals'},
     'ros': {'model', 'core', 'interfaces', 'hardware', 'vision', 'bag', 'sim', 'ros',
             'install_hint', 'signals'},
     'tools': None,   # the top: anything

@@ -18,6 +18,8 @@ import importlib.metadata
 import multiprocessing
 import sys
 
+from ..signals import die_with_parent
+
 #: How long to wait for the scheduler to answer, and then for a worker to join [s].
 CONNECT_TIMEOUT_S = 10.0
 
@@ -44,7 +46,8 @@ def open_executor(jobs=1, scheduler=None, timeout_s=CONNECT_TIMEOUT_S):
     Yield the executor the runs go to, and close it (not the cluster) on leaving.
 
     ``None`` (run in this process) for ``jobs`` <= 1 without ``scheduler``; else a
-    ``concurrent.futures.Executor``: ``jobs`` spawned processes (no inherited threads),
+    ``concurrent.futures.Executor``: ``jobs`` spawned processes (no inherited threads;
+    each ends with us, :func:`~tetrabot_ros.signals.die_with_parent`),
     or, with ``scheduler`` (a Dask scheduler's address), the executor of a
     ``distributed.Client`` connected to it. Raises :class:`ClusterError` when the
     scheduler does not answer within ``timeout_s`` or no worker joins it by then.
@@ -54,7 +57,9 @@ def open_executor(jobs=1, scheduler=None, timeout_s=CONNECT_TIMEOUT_S):
             yield client.get_executor(pure=False)
     elif jobs > 1:
         context = multiprocessing.get_context('spawn')
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context) as pool:
+        # a worker whose parent is killed would wait for work forever
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                 initializer=die_with_parent) as pool:
             yield pool
     else:
         yield None

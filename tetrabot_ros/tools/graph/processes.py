@@ -14,8 +14,6 @@ SIGTERM and SIGHUP into an orderly stop.
 """
 
 import contextlib
-import ctypes
-import functools
 import os
 from pathlib import Path
 import shutil
@@ -25,14 +23,11 @@ import sys
 import threading
 import time
 
-from ...signals import STOP_SIGNALS
+from ...signals import libc_prctl, PR_SET_PDEATHSIG, STOP_SIGNALS
 
 #: What a child gets when its parent dies: our nodes and ``tetrabot record`` leave
 #: the hardware safe and close their bag on it, as on SIGINT.
 PARENT_DEATH_SIGNAL = signal.SIGTERM
-
-
-_PR_SET_PDEATHSIG = 1   # <linux/prctl.h>
 
 
 class Interrupted(KeyboardInterrupt):
@@ -55,18 +50,6 @@ def executable(name):
     return found[0] if found else (shutil.which(name) or name)
 
 
-@functools.lru_cache(maxsize=None)
-def _prctl():
-    """Return libc's prctl (Linux), or None."""
-    if not sys.platform.startswith('linux'):
-        return None
-    prctl = ctypes.CDLL(None, use_errno=True).prctl
-    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong,
-                      ctypes.c_ulong]
-    prctl.restype = ctypes.c_int
-    return prctl
-
-
 def _child_hook():
     """
     Return the preexec_fn that readies a child between fork and exec.
@@ -78,14 +61,14 @@ def _child_hook():
     resolved here in the parent so that the child only makes the call; should we die
     before the call, the child exits at once.
     """
-    prctl = _prctl()
+    prctl = libc_prctl()
     parent, sig = os.getpid(), int(PARENT_DEATH_SIGNAL)
 
     def hook():
         for stop in STOP_SIGNALS:
             signal.signal(stop, signal.SIG_DFL)
         if prctl is not None:
-            prctl(_PR_SET_PDEATHSIG, sig, 0, 0, 0)
+            prctl(PR_SET_PDEATHSIG, sig, 0, 0, 0)
             if os.getppid() != parent:
                 os._exit(128 + sig)
     return hook
