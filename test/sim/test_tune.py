@@ -33,6 +33,15 @@ def test_the_score_is_the_least_p10_over_the_moving_cases():
     assert score(study) == pytest.approx(min(1.0 + 0.9 * 0.02, 1.0 + 0.09 * 2))
 
 
+def test_a_case_that_misses_the_named_way_in_some_samples_scores_that_much_less():
+    cases = [Case('forward', 0.08)]
+    rows = [[motion(dx=50.0 + i)] for i in range(8)]
+    rows += [[motion(dx=-20.0)], [motion(dx=5.0, dy=40.0)]]   # wrong way; drifts
+    study = Study(0, 0.08, [None] * 10, cases, rows, 5.0, 1.0, [], 0.0)
+    p10 = 0.1 * (-4.0 / SPEED_SCALE_MM_S) + 0.9 * 0.0     # -4 mm/s and the drifter's 0
+    assert score(study) == pytest.approx(p10 - 0.2)
+
+
 def test_the_tuner_climbs_toward_the_best_gait_of_a_known_landscape(tmp_path):
     """CMA-ES maximises the score: a forward speed that peaks at lead 0.2 s, beta 1 is found."""
     pytest.importorskip('cma')

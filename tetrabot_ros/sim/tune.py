@@ -14,9 +14,10 @@ and rho_max), each sample's *named-way rate* is its speed along the named direct
 (forward, backward, the curves) over :data:`SPEED_SCALE_MM_S`, or its yaw rate toward
 the named side (the in-place turns) over :data:`YAW_SCALE_RAD_S`, counted as at most 0
 when the run does not move the named way (:func:`~.study.moves_named_way`). A case's
-worst case is the 10th percentile of that over the samples; the score is the least
-worst case over the cases. Positive means every case moves the named way in at least
-90 % of the samples; 1 means every case's p10 is at least 10 mm/s (0.1 rad/s).
+worst case is the 10th percentile of that over the samples less the fraction of samples
+that miss the named way; the score is the least worst case over the cases. Positive
+means every case's p10 is positive and few samples miss; 1 means every sample of every
+case moves the named way and every case's p10 is at least 10 mm/s (0.1 rad/s).
 """
 
 from dataclasses import dataclass, field
@@ -65,12 +66,20 @@ def named_rate(mode, motion):
 
 
 def case_scores(study):
-    """Return {case label: p10 of the named-way rate over the samples}, moving cases only."""
+    """
+    Return {case label: its worst case}, moving cases only.
+
+    The worst case is the p10 of the named-way rate over the samples, less the fraction
+    of samples that do not move the named way: with a few samples the p10 sees only the
+    lowest two, so without the fraction two failures and six would score alike.
+    """
     out = {}
     for j, case in enumerate(study.cases):
         if case.mode != 'stop':
-            rates = [named_rate(case.mode, row[j]) for row in study.motions]
-            out[case.label] = float(np.percentile(rates, 10))
+            motions = [row[j] for row in study.motions]
+            rates = [named_rate(case.mode, m) for m in motions]
+            missed = sum(not moves_named_way(case.mode, m) for m in motions) / len(motions)
+            out[case.label] = float(np.percentile(rates, 10)) - missed
     return out
 
 
