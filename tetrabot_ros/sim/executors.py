@@ -50,7 +50,8 @@ def open_executor(jobs=1, scheduler=None, timeout_s=CONNECT_TIMEOUT_S):
     each ends with us, :func:`~tetrabot_ros.signals.die_with_parent`),
     or, with ``scheduler`` (a Dask scheduler's address), the executor of a
     ``distributed.Client`` connected to it. Raises :class:`ClusterError` when the
-    scheduler does not answer within ``timeout_s`` or no worker joins it by then.
+    scheduler does not answer within ``timeout_s`` or no worker joins it by then. Left by
+    an exception (KeyboardInterrupt too), the local pool drops the runs not started.
     """
     if scheduler:
         with _dask_client(scheduler, timeout_s) as client:
@@ -58,9 +59,14 @@ def open_executor(jobs=1, scheduler=None, timeout_s=CONNECT_TIMEOUT_S):
     elif jobs > 1:
         context = multiprocessing.get_context('spawn')
         # a worker whose parent is killed would wait for work forever
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=context,
-                                 initializer=die_with_parent) as pool:
+        pool = ProcessPoolExecutor(max_workers=jobs, mp_context=context,
+                                   initializer=die_with_parent)
+        try:
             yield pool
+        except BaseException:   # Ctrl-C too: drop the queued runs, not wait for them all
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
     else:
         yield None
 

@@ -75,7 +75,12 @@ def run(args):
           f'every mode, {config.seconds:g} s each; searching {", ".join(space)}; log '
           f'{args.log}' + (f'; on the Dask scheduler {args.scheduler}' if args.scheduler
                            else ''), file=sys.stderr, flush=True)
-    result = tune(base, config, args.log, on_eval=progress)
+    try:
+        result = tune(base, config, args.log, on_eval=progress)
+    except KeyboardInterrupt:
+        print(f'interrupted: the evaluations so far are in {args.log}; the same command '
+              'resumes from it', file=sys.stderr)
+        return 130
     command = ' '.join(['tetrabot tune', *sys.argv[2:]]) if len(sys.argv) > 2 else \
         'tetrabot tune'
     write_gait_file(args.output, result.best_params,
