@@ -45,7 +45,8 @@ def test_a_newcomer_gets_skips_and_the_list_of_what_was_not_checked(tmp_path):
 
 
 def test_ci_fails_what_it_requires_and_says_why(tmp_path):
-    proc = run_suite(tmp_path, ROS='1')
+    # the browser: TETRABOT_REQUIRE_ROS=1 also needs rclpy, which ./run compat has not
+    proc = run_suite(tmp_path, BROWSER='1')
     assert proc.returncode == 1, proc.stdout + proc.stderr
-    assert 'TETRABOT_REQUIRE_ROS=1 but this test needs the ROS CLI and launch' in proc.stdout
+    assert 'TETRABOT_REQUIRE_BROWSER=1 but this test needs a headless browser' in proc.stdout
     assert '1 failed, 1 passed, 1 skipped' in proc.stdout
