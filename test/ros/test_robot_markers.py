@@ -40,7 +40,9 @@ def test_markers_follow_limb_states(start_node, ros_node):
         tip = markers[('tips', k + 1)].pose.position
         assert np.allclose([tip.x, tip.y, tip.z], expected[k, -1])
     assert ('body', 0) in markers
-    assert 'ignoring limb_states' in node.output()
+    # the node's log reaches its file when rcutils flushes it: wait, do not read once
+    assert ros_node.spin_until(lambda: 'ignoring limb_states' in node.output(), 10.0), \
+        node.output()
     assert node.proc.poll() is None
 
 
