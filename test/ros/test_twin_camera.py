@@ -48,7 +48,9 @@ def test_twin_frames_reach_stereo_depth_with_the_matching_calibration(
                              ('stereo/right/camera_info', sensor_msgs.CameraInfo, 'info'),
                              ('obstacle_range', sensor_msgs.Range, 'range')):
         ros_node.create_subscription(kind, topic, got[key].append, qos_profile_sensor_data)
-    twin = start_twin(start_node, tmp_path)
+    # camera_min_fps at camera_fps: a loaded machine (the twin slower than real time) must
+    # not halve the rate under the test; the governor has its own tests
+    twin = start_twin(start_node, tmp_path, '-p', 'camera_min_fps:=30.0')
     depth = start_node('stereo_depth', '--params-file', str(CONFIG / 'stereo.yaml'))
     assert ros_node.spin_until(lambda: len(got['range']) >= 5 and len(got['left']) >= 10,
                                60.0), twin.output() + depth.output()

@@ -2,7 +2,6 @@
 
 import signal
 
-from conftest import wait_for
 import pytest
 
 pytest.importorskip('rclpy')
@@ -11,13 +10,19 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]   # the twin node as a process
 
 
 @pytest.mark.parametrize('sig', ['SIGTERM', 'SIGINT'])
-def test_the_video_plays_after_a_stop_signal(start_node, tmp_path, sig):
+def test_the_video_plays_after_a_stop_signal(start_node, ros_node, tmp_path, sig):
+    from rosgraph_msgs.msg import Clock
+
+    clock = []
+    ros_node.create_subscription(Clock, '/clock', clock.append, 10)
     video = tmp_path / 'twin.mp4'
     twin = start_node('twin', '-p', f'video_file:={video}', '-p', 'video_fps:=10.0',
                       '-p', 'camera_fps:=0.0')
-    assert wait_for(lambda: 'fps of sim time' in twin.output() or twin.proc.poll() is not None,
-                    60), twin.output()
-    assert wait_for(lambda: video.exists() and video.stat().st_size > 0, 30), twin.output()
+    # half a second of simulated time: frames rendered (the file exists before the first)
+    assert ros_node.spin_until(
+        lambda: (clock and clock[-1].clock.sec * 1e9 + clock[-1].clock.nanosec >= 5e8)
+        or twin.proc.poll() is not None, 60.0), twin.output()
+    assert video.exists() and video.stat().st_size > 0, twin.output()
     twin.signal(getattr(signal, sig))
     assert twin.wait(timeout=20) == 0, twin.output()
     said = [line for line in twin.output().splitlines() if 's simulated, ' in line]
