@@ -9,6 +9,7 @@ over DDS (list_parameters, describe_parameters), as ``ros2 param describe`` does
 import re
 import subprocess
 import sys
+import time
 
 from conftest import CONFIG, ROOT
 import pytest
@@ -126,8 +127,14 @@ def declared(node):
     return rows
 
 
-def describe(ros_node, node, timeout=20.0):
-    """Return {name: ParameterDescriptor} of the running node ``node``, over DDS."""
+def describe(ros_node, node, timeout=40.0, resend_s=5.0):
+    """
+    Return {name: ParameterDescriptor} of the running node ``node``, over DDS.
+
+    A request sent as soon as the service is seen can lose its response (the server's
+    response writer not yet matched with this client's reader: rmw_cyclonedds#187 and
+    its kin), so an unanswered request is sent again every ``resend_s``.
+    """
     from rcl_interfaces.srv import DescribeParameters, ListParameters
 
     names = None
@@ -138,8 +145,11 @@ def describe(ros_node, node, timeout=20.0):
         request = kind.Request()
         if names is not None:
             request.names = names
+        deadline = time.monotonic() + timeout
         future = client.call_async(request)
-        assert ros_node.spin_until(future.done, timeout), f'{node}: {srv} did not answer'
+        while not ros_node.spin_until(future.done, resend_s):
+            assert time.monotonic() < deadline, f'{node}: {srv} did not answer'
+            future = client.call_async(request)
         if names is None:
             names = list(future.result().result.names)
     return dict(zip(names, future.result().descriptors))
