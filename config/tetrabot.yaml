@@ -36,3 +36,8 @@
     shaped_curve_steer: 0.0
     shaped_lead_s: 0.0
     shaped_lag_s: 0.0
+    heading_hold_gain: 0.0
+    heading_hold_gain_backward: 0.0
+    heading_ferry: 0.0
+    heading_ferry_backward: 0.0
+    heading_max_steer: 0.5

@@ -183,3 +183,26 @@ def test_the_shaped_profile_keeps_pressures_continuous_through_commands_and_a_re
             if last is not None:
                 assert np.abs(p - last).max() <= model.max_step_bar + 1e-12
             last, t = p, t + model.tick
+
+
+@pytest.mark.parametrize('gyro', [True, False])
+def test_the_imu_gyro_feeds_the_heading_hold_of_a_straight_crawl(gyro):
+    """Turned 0.1 rad left going forward, the hold steers right: left limb +20 %, right -20 %."""
+    config = GeneratorConfig.from_parameters(DEFAULTS)
+    g = Generator(P.replace(heading_hold_gain=2.0), config)
+    up = 9.81 * np.array([0.0, 0.0, 1.0])
+    g.on_imu(up, 0.0, (0.0, 0.0, 0.0) if gyro else None)
+    g.offer(FWD, 'joy', 0.0)
+    g.step(0.0)                                         # latched: heading 0
+    for k in range(1, 201):                             # 2 s at 0.05 rad/s about up
+        t = 0.01 * k
+        g.on_imu(up, t, (0.0, 0.0, 0.05) if gyro else None)
+        g.offer(FWD, 'joy', t)
+        out = state(g.step(t))
+    if gyro:
+        assert g.hold.steer == pytest.approx(0.2, abs=1e-9)
+        assert out['rho_left'] == pytest.approx(0.12, abs=1e-9)
+        assert out['rho_right'] == pytest.approx(0.08, abs=1e-9)
+    else:                                               # no rates: no hold
+        assert g.hold.steer == 0.0
+        assert out['rho_left'] == out['rho_right'] == pytest.approx(0.1, abs=1e-12)

@@ -151,3 +151,65 @@ def test_a_bad_scene_file_stops_the_twin_at_start_up_saying_what_to_fix(start_no
     proc = start(start_node, tmp_path, 'twin', scene_file=str(scene))
     assert proc.wait(timeout=60) == 2, proc.output()
     assert f'[FATAL] twin: {scene}: boxes[0].size must be > 0 in every axis' in proc.output()
+
+
+def test_on_a_side_slope_the_imu_gyro_steers_the_heading_hold_over_dds(
+        start_node, ros_node, tmp_path):
+    """
+    The floor falls 3 deg to the left; the generator loads docs/gaits/tuned_hold.yaml.
+
+    The twin's IMU reaches gait_generator over DDS, whose hold makes the two crawling
+    limbs' radii unequal (gait/state) and aims the robot uphill (right): it goes forward
+    the named way (drift under a third of the advance).
+    """
+    from conftest import ROOT
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    gait = str(ROOT / 'docs' / 'gaits' / 'tuned_hold.yaml')
+    procs = [start(start_node, tmp_path, 'twin', floor_tilt_deg=3.0,
+                   floor_tilt_direction_deg=90.0),
+             start(start_node, tmp_path, 'pressure_driver', backend='sim'),
+             start(start_node, tmp_path, 'joystick_mapper')]
+    generator_files = [a for path in graph.params_files('gait_generator', CONFIG) + [gait]
+                       for a in ('--params-file', path)]
+    procs.append(start_node('gait_generator', *generator_files))
+    logs = lambda: '\n'.join(p.output() for p in procs)  # noqa: E731
+    odom, unequal = [], []
+
+    def on_state(msg):
+        value = dict(zip(msg.name, msg.position))
+        if value['rho_left'] > 0.01:
+            unequal.append(abs(value['rho_left'] - value['rho_right']))
+
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    ros_node.create_subscription(nav_msgs.Odometry, 'twin/odom', odom.append, 10)
+    ros_node.create_subscription(sensor_msgs.JointState, 'gait/state', on_state, 10)
+    joy_pub = ros_node.create_publisher(sensor_msgs.Joy, 'joy', reliable)
+
+    def alive():
+        return all(p.proc.poll() is None for p in procs)
+
+    assert ros_node.spin_until(lambda: not alive() or (
+        odom and joy_pub.get_subscription_count() > 0), timeout=60) and alive(), logs()
+
+    def sim_time():
+        stamp = odom[-1].header.stamp
+        return stamp.sec + 1e-9 * stamp.nanosec
+
+    def pose():
+        p, q = odom[-1].pose.pose.position, odom[-1].pose.pose.orientation
+        return p.x, p.y, math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y ** 2 + q.z ** 2))
+
+    start_pose, until = pose(), sim_time() + 5.0
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and alive() and sim_time() < until:
+        joy_pub.publish(joy(1.0))
+        ros_node.spin_until(lambda: not alive() or sim_time() >= until, timeout=0.02)
+    assert alive() and sim_time() >= until, logs()
+    (x0, y0, yaw0), (x1, y1, yaw1) = start_pose, pose()
+    dx, dy, yaw = x1 - x0, y1 - y0, yaw1 - yaw0
+    print(f'side slope 3 deg, hold on: dx {dx * 1e3:+.1f} mm, dy {dy * 1e3:+.1f} mm, '
+          f'yaw {yaw:+.3f} rad, largest |rho_left - rho_right| {max(unequal, default=0):.4f} m')
+    assert unequal and max(unequal) > 0.005, logs()     # the hold steered
+    assert yaw < -0.05                                   # aimed uphill, to the right
+    assert dx > 0.03 and abs(dy) < dx / 3, (dx, dy)

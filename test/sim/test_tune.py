@@ -75,7 +75,7 @@ pytest.importorskip('cma')
 def test_a_short_tuner_run_writes_a_gait_file_that_round_trips_and_resumes(tmp_path, capsys):
     out, log = tmp_path / 'gait.yaml', tmp_path / 'log.jsonl'
     argv = ['tune', '-o', str(out), '--log', str(log), '--n', '1', '--seconds', '0.5',
-            '--rho', '0.12', '--params', 'shaped_beta', 'shaped_lead_s', '--popsize', '2',
+            '--rho', '0.12', '--params', 'shaped_beta', 'heading_hold_gain', '--popsize', '2',
             '--seed', '3']
     assert main(argv + ['--evaluations', '3']) == 0
     lines = [json.loads(line) for line in log.read_text().splitlines()]
@@ -84,6 +84,7 @@ def test_a_short_tuner_run_writes_a_gait_file_that_round_trips_and_resumes(tmp_p
     gait = read_gait_file(out)
     assert gait['gait_profile'] == 'shaped' and best >= start    # the file holds the best
     best_x = max(lines[1:], key=lambda r: r['score'])['x']
+    assert set(best_x) == {'shaped_beta', 'heading_hold_gain'}   # HOLD_SPACE on request
     assert load_params(**gait) == load_params(gait_profile='shaped', **best_x)
     # resumed: the logged three are not run again, one more is
     assert main(argv + ['--evaluations', '4']) == 0

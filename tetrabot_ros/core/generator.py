@@ -26,6 +26,7 @@ from .orientation import next_orientation, orientation_keeping_front, up_in_gait
 from .self_correction import SelfCorrection
 from ..interfaces import MODES, orientation_json, STATE_NAMES
 from ..model.gait import Gait, GaitOutput, Mode
+from ..model.heading import HeadingHold
 from ..model.kinematics import FloatArray, Orientation, orientation_for
 from ..model.pressure import PA_PER_BAR
 from ..model.topology import ROLES
@@ -166,6 +167,7 @@ class Generator:
         self.gait = Gait(model, self.requested)
         self.selector = CommandSelector(config.command_timeout)
         self.tracker = UpTracker()
+        self.hold = HeadingHold(model)
         self.correction = SelfCorrection(0.0, 0.0, 0.0, 0.1)
         self.published: Optional[Orientation] = None
         self.t_last_step: Optional[float] = None
@@ -267,15 +269,19 @@ class Generator:
                                   cfg.cmd_vel_max_angular, self.model.sigma_max)
         return self.offer(command_from_sigmas(sx, sy, self.model), 'cmd_vel', t, stamp)
 
-    def on_imu(self, accel: Sequence[float], t: float) -> Optional[Orientation]:
+    def on_imu(self, accel: Sequence[float], t: float,
+               gyro: Optional[Sequence[float]] = None) -> Optional[Orientation]:
         """
         Take an acceleration sample [m/s^2]; return an orientation to request, or None.
 
         With ``auto_orientation`` and no self-correction under way, a limb that stays
-        nearest up (with hysteresis) asks for the orientation with it on top.
-        Raises MalformedInput for an unusable sample.
+        nearest up (with hysteresis) asks for the orientation with it on top. ``gyro``
+        [rad/s] feeds the heading hold (model/heading.py). Raises MalformedInput for an
+        unusable sample.
         """
         self.tracker.update(accel, t)
+        if gyro is not None:
+            self.hold.update(gyro, self.tracker.fresh_up(t, self.config.imu_timeout), t)
         if not self.config.auto_orientation or self.correction.active:
             return None
         top = self.tracker.switch_to(self.requested.top_limb, t)
@@ -321,7 +327,7 @@ class Generator:
         command, source = self.selector.select(t, self.up(t))
         if was_correcting and not self.correction.active:
             self.info(f'self-correction ended: {self.correction.result}')
-        out = self.gait.step(t, command.gait)
+        out = self.gait.step(t, self.hold.apply(command.gait, self.up(t)))
         self.t_last_step = t
         state = state_values(out, self.gait, self.requested, self.correction.active,
                              self.selector.estop_source is not None,

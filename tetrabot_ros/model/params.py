@@ -69,6 +69,7 @@ PRESSURE_MAPS = ('common_mode', 'linear')
 GAIT_PROFILES = ('paper', 'shaped')
 
 _SHAPED = 'shaped profile: '
+_HOLD = 'heading hold (IMU gyro) of straight crawls, '
 
 
 @dataclasses.dataclass(frozen=True)
@@ -157,6 +158,21 @@ class ModelParams:
     shaped_lag_s: float = _gait_param(
         0.0, 's', (0.0, 0.5), _SHAPED + 'first-order lag compensated: P + T dP/dt along the '
         "path (the regulator's time constant)")
+
+    # --- heading hold of straight crawls (model/heading.py), either profile ------------
+    heading_hold_gain: float = _gait_param(
+        0.0, '1/rad', (0.0, 10.0), _HOLD + 'forward: the steer per radian of heading error, '
+        "the fraction of rho added to one side's radius and taken from the other's (0: off)")
+    heading_hold_gain_backward: float = _gait_param(
+        0.0, '1/rad', (0.0, 10.0), _HOLD + 'backward: the steer per radian of heading error '
+        '(0: off)')
+    heading_ferry: float = _gait_param(
+        0.0, 'rad', (-20.0, 20.0), _HOLD + 'forward: the heading held, uphill, per unit of '
+        "the side slope's sine at the start (0: the start heading)")
+    heading_ferry_backward: float = _gait_param(
+        0.0, 'rad', (-20.0, 20.0), _HOLD + "backward: the same, the robot's rear uphill")
+    heading_max_steer: float = _gait_param(
+        0.5, '', (0.0, 1.0), _HOLD + 'the largest steer, a fraction of rho')
 
     def __post_init__(self) -> None:
         """Check every value; raise ParamError naming the parameter and the fix."""

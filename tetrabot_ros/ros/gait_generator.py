@@ -15,7 +15,8 @@ Subscribes (reliable, depth 10 unless noted):
                                         sigma_x, sigma_y, estop (joystick_mapper);
                                         NaN, inf, rho < 0 or > rho_max: refused
   cmd_vel       geometry_msgs/TwistStamped (cmd_vel_stamped: true) or Twist
-  imu           sensor_msgs/Imu         sensor-data QoS; linear_acceleration gives up
+  imu           sensor_msgs/Imu         sensor-data QoS; linear_acceleration gives up,
+                                        angular_velocity the heading hold's yaw
 Publishes:
   pressure/command  std_msgs/Float64MultiArray  12 pressures [Pa], limb x muscle layout
   limb_states       sensor_msgs/JointState      limbK_theta, limbK_phi [rad], K = 1..4
@@ -166,9 +167,11 @@ class GaitGeneratorNode(Node):
             self._soon.reset()
 
     def _on_imu(self, msg):
-        a = msg.linear_acceleration
+        a, w = msg.linear_acceleration, msg.angular_velocity
+        # covariance[0] = -1: the IMU gives no rates (sensor_msgs/Imu)
+        gyro = None if msg.angular_velocity_covariance[0] == -1.0 else (w.x, w.y, w.z)
         try:
-            o = self.core.on_imu((a.x, a.y, a.z), self._now())
+            o = self.core.on_imu((a.x, a.y, a.z), self._now(), gyro)
         except MalformedInput as err:
             self.get_logger().warning(f'refused imu: {err}', throttle_duration_sec=1.0)
             return

@@ -388,6 +388,10 @@ TWIN = (
     Param('friction', 'double', 1.0, (0.0, 10.0), '',
           "sliding friction of robot and floor (the tips' friction tape); a scene's "
           '`friction` overrides it'),
+    Param('floor_tilt_deg', 'double', 0.0, (0.0, 30.0), 'deg',
+          "the floor's slope (gravity tilted; the robustness study draws 0-3)"),
+    Param('floor_tilt_direction_deg', 'double', 0.0, (-180.0, 180.0), 'deg',
+          "the downhill azimuth, from the world's +X (the robot's start heading) toward +Y"),
     Param('odom_frame', 'string', 'odom', None, '', '`twin/odom` frame: the start pose'),
     Param('base_frame', 'string', 'base_link', None, '',
           'child frame of `twin/odom` and frame of `imu`: the hub, robot frame {O_R}'),

@@ -17,11 +17,12 @@ Serves the sim backend's UNIX datagram socket (``hardware.sim``: 12 setpoints in
                 camera_fps of simulated time, as stereo_camera publishes them, with the
                 calibration of the rendered cameras (sim.camera); sensor-data QoS
 
-Parameters: socket, scene_file, real_time_factor, publish_rate_hz, friction, odom_frame,
-base_frame, camera_fps, left_frame_id, right_frame_id, video_file, video_fps and the
-model parameters (config/tetrabot.yaml); see the README, section "Digital twin". A
-step that fails stops the node with exit 1: the driver then sees no answer and reports
-the backend lost. ``video_file`` and the stereo frames are rendered in the step thread
+Parameters: socket, scene_file, real_time_factor, publish_rate_hz, friction,
+floor_tilt_deg, floor_tilt_direction_deg, odom_frame, base_frame, camera_fps,
+left_frame_id, right_frame_id, video_file, video_fps and the model parameters
+(config/tetrabot.yaml); see the README, section "Digital twin". A step that fails
+stops the node with exit 1: the driver then sees no answer and reports the backend
+lost. ``video_file`` and the stereo frames are rendered in the step thread
 (outside the lock the socket thread takes), ``video_file`` closed at shutdown (SIGINT,
 SIGTERM). A twin that steps slower than ``real_time_factor`` while it renders the
 camera lowers the camera's rate (halved per 3 s window, down to camera_min_fps) and
@@ -32,6 +33,7 @@ the simulated and wall seconds and their ratio. With the graph on the twin's /cl
 usage: twin [--ros-args --params-file config/tetrabot.yaml -p scene_file:=ledge.yaml]
 """
 
+import math
 from pathlib import Path
 import sys
 import threading
@@ -108,7 +110,11 @@ class TwinNode(Node):
             from ..sim.twin import Twin
 
             scene = load_scene(p['scene_file']) if p['scene_file'] else None
-            self.twin = Twin(model, TwinParams(friction=p['friction']), scene)
+            physics = TwinParams(friction=p['friction'],
+                                 floor_tilt=math.radians(p['floor_tilt_deg']),
+                                 floor_tilt_direction=math.radians(
+                                     p['floor_tilt_direction_deg']))
+            self.twin = Twin(model, physics, scene)
         except (ImportError, ValueError) as err:
             raise ConfigError(f'twin: {err}') from None
         try:

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from ..model.gait import Gait, GaitCommand, Mode
+from ..model.heading import HeadingHold
 
 
 @dataclass
@@ -35,14 +36,28 @@ def run_gait(twin, command, seconds, settle_s=1.0, gait=None, on_tick=None):
 
     The robot first settles for ``settle_s`` at rest; the start frame is its pose then
     (origin at the hub, +X its heading). ``on_tick(twin, k)`` is called after each tick.
+    With the ``heading_*`` gains set, the twin's IMU feeds the heading hold, as the gait
+    generator's does (:mod:`~tetrabot_ros.model.heading`).
     """
     params = twin.params
     gait = gait or Gait(params)
+    hold = HeadingHold(params)
     tick = params.tick
     rest = GaitCommand(Mode.STOP)
     k = 0
+
+    def steered(command):
+        if not hold.enabled:
+            return command
+        acc, gyro, _ = twin.imu()
+        norm = float(np.linalg.norm(acc))
+        up = acc / norm if norm > 0.0 else None
+        hold.update(gyro, up, k * tick)
+        return hold.apply(command, None if up is None else
+                          np.asarray(gait.orientation.rotation) @ up)
+
     for _ in range(int(round(settle_s / tick))):
-        twin.command(gait.step(k * tick, rest).pressures)
+        twin.command(gait.step(k * tick, steered(rest)).pressures)
         twin.advance(tick)
         k += 1
     origin, _ = twin.pose()
@@ -55,7 +70,7 @@ def run_gait(twin, command, seconds, settle_s=1.0, gait=None, on_tick=None):
     saturated = limited = 0
     wall = time.perf_counter()
     for i in range(1, n + 1):
-        out = gait.step(k * tick, command)
+        out = gait.step(k * tick, steered(command))
         saturated += out.saturated
         limited += out.limited
         twin.command(out.pressures)

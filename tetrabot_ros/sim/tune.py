@@ -54,6 +54,15 @@ SPACE = {
     'shaped_lead_s': (0.0, 0.3),
 }
 
+#: Searchable on request (``--params``), not by default: the heading hold's gains
+#: (model/heading.py), which a run of the default space leaves off.
+HOLD_SPACE = {
+    'heading_hold_gain': (0.0, 6.0),
+    'heading_hold_gain_backward': (0.0, 6.0),
+    'heading_ferry': (-12.0, 12.0),
+    'heading_ferry_backward': (-12.0, 12.0),
+}
+
 
 def named_rate(mode, motion):
     """Return one run's named-way rate (see the module docstring): 1 = the scale, <= 0 wrong."""

@@ -39,7 +39,8 @@ def add_arguments(p):
                    help="CMA-ES population (default: cma's, 4 + 3 ln(dimension))")
     p.add_argument('--params', metavar='NAME', nargs='+',
                    help='the parameters to search (default: every one of '
-                        'tetrabot_ros.sim.tune.SPACE)')
+                        'tetrabot_ros.sim.tune.SPACE; HOLD_SPACE adds the heading '
+                        "hold's gains)")
     p.add_argument('--jobs', type=positive_int, default=1,
                    help='processes per study (default %(default)s)')
     add_scheduler_argument(p, "every evaluation's runs")
@@ -48,14 +49,15 @@ def add_arguments(p):
 def run(args):
     """Run the tuner; progress on stderr, the result on stdout; return the exit status."""
     from ...model.params import load_params, read_gait_file, write_gait_file
-    from ...sim.tune import SPACE, tune, TuneConfig
+    from ...sim.tune import HOLD_SPACE, SPACE, tune, TuneConfig
 
     base = load_params(args.config, **(read_gait_file(args.gait) if args.gait else {}))
-    unknown = sorted(set(args.params or ()) - set(SPACE))
+    searchable = {**SPACE, **HOLD_SPACE}
+    unknown = sorted(set(args.params or ()) - set(searchable))
     if unknown:
         raise ValueError(f'--params: {", ".join(unknown)} not searchable; choose from '
-                         f'{", ".join(SPACE)}')
-    space = {name: SPACE[name] for name in (args.params or SPACE)}
+                         f'{", ".join(searchable)}')
+    space = {name: searchable[name] for name in (args.params or SPACE)}
     config = TuneConfig(n=args.n, seed=args.seed, rho=args.rho, seconds=args.seconds,
                         evaluations=args.evaluations, sigma0=args.sigma0,
                         popsize=args.popsize or 0, space=space, jobs=args.jobs,
