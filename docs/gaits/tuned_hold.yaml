@@ -25,4 +25,4 @@
     heading_hold_gain_backward: 1.5
     heading_ferry: 6.0
     heading_ferry_backward: 0.0
-    heading_max_steer: 0.5
+    heading_max_steer: 0.25

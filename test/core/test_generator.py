@@ -206,3 +206,12 @@ def test_the_imu_gyro_feeds_the_heading_hold_of_a_straight_crawl(gyro):
     else:                                               # no rates: no hold
         assert g.hold.steer == 0.0
         assert out['rho_left'] == out['rho_right'] == pytest.approx(0.1, abs=1e-12)
+
+
+def test_the_heading_hold_integrates_over_the_imu_stamps_not_the_delivery_times():
+    """Twenty samples 10 ms apart delivered at one instant turn 0.2 s x 0.5 rad/s."""
+    g = Generator(P.replace(heading_hold_gain=2.0), GeneratorConfig.from_parameters(DEFAULTS))
+    up = 9.81 * np.array([0.0, 0.0, 1.0])
+    for k in range(21):
+        g.on_imu(up, 5.0, (0.0, 0.0, 0.5), stamp=100.0 + 0.01 * k)
+    assert g.hold.psi == pytest.approx(0.1, abs=1e-9)

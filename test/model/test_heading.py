@@ -118,3 +118,29 @@ def test_a_lost_gyro_or_up_passes_the_command_and_latches_anew(lose):
                     UP if lose == 'nan' else None, t + 0.01)
         assert hold.psi is None and hold.apply(FORWARD, UP) == FORWARD
     assert hold.apply(FORWARD, None) == FORWARD
+
+
+def test_after_a_lost_yaw_the_same_command_holds_its_heading_then_without_the_ferry():
+    side = (0.0, math.sin(math.radians(2.0)), math.cos(math.radians(2.0)))
+    hold = held(heading_hold_gain=1.0, heading_ferry=5.0)
+    t = spin(hold, 0.0, 0.1, up=side)
+    hold.apply(FORWARD, side)
+    assert hold.psi_ref == pytest.approx(5.0 * side[1], abs=1e-12)
+    t = spin(hold, 0.0, 0.2, t + 2 * MAX_GAP_S, up=side)     # a gap: the yaw restarts at 0
+    assert hold.psi_ref is None
+    assert hold.apply(FORWARD, side) == FORWARD and hold.psi_ref == 0.0   # no second ferry
+    spin(hold, 0.1, 1.0, t, up=side)
+    hold.apply(FORWARD, side)
+    assert hold.steer == pytest.approx(0.1 * side[2], abs=1e-9)   # the rate about up
+
+
+def test_a_stale_up_keeps_the_latched_reference_and_the_steer():
+    hold = held(heading_hold_gain=2.0)
+    t = spin(hold, 0.0, 0.1)
+    hold.apply(FORWARD, UP)
+    spin(hold, 0.1, 1.0, t)
+    out = hold.apply(FORWARD, None)
+    assert hold.steer == pytest.approx(0.2, abs=1e-9)
+    assert out.rho_right == pytest.approx(0.8 * FORWARD.rho_right, abs=1e-12)
+    # a new straight command cannot latch without up: unsteered until up comes
+    assert hold.apply(BACKWARD, None) == BACKWARD and hold.steer == 0.0

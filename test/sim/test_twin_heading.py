@@ -20,7 +20,8 @@ pytestmark = pytest.mark.slow   # MuJoCo runs of several simulated seconds each
 
 #: The tuner's gait (docs/gait_search.md) and the hold's gains of docs/gaits/tuned_hold.yaml.
 TUNED = read_gait_file(ROOT / 'docs' / 'gaits' / 'tuned.yaml')
-HOLD = {'heading_hold_gain': 1.5, 'heading_hold_gain_backward': 1.5, 'heading_ferry': 6.0}
+HOLD = {'heading_hold_gain': 1.5, 'heading_hold_gain_backward': 1.5, 'heading_ferry': 6.0,
+        'heading_max_steer': 0.25}
 
 
 def motion(physics, mode, hold):

@@ -269,19 +269,21 @@ class Generator:
                                   cfg.cmd_vel_max_angular, self.model.sigma_max)
         return self.offer(command_from_sigmas(sx, sy, self.model), 'cmd_vel', t, stamp)
 
-    def on_imu(self, accel: Sequence[float], t: float,
-               gyro: Optional[Sequence[float]] = None) -> Optional[Orientation]:
+    def on_imu(self, accel: Sequence[float], t: float, gyro: Optional[Sequence[float]] = None,
+               stamp: float = 0.0) -> Optional[Orientation]:
         """
         Take an acceleration sample [m/s^2]; return an orientation to request, or None.
 
         With ``auto_orientation`` and no self-correction under way, a limb that stays
         nearest up (with hysteresis) asks for the orientation with it on top. ``gyro``
-        [rad/s] feeds the heading hold (model/heading.py). Raises MalformedInput for an
-        unusable sample.
+        [rad/s] feeds the heading hold (model/heading.py), integrated over the samples'
+        header ``stamp`` [s] (0: ``t``), so late or bunched deliveries do not bend it.
+        Raises MalformedInput for an unusable sample.
         """
         self.tracker.update(accel, t)
         if gyro is not None:
-            self.hold.update(gyro, self.tracker.fresh_up(t, self.config.imu_timeout), t)
+            self.hold.update(gyro, self.tracker.fresh_up(t, self.config.imu_timeout),
+                             stamp or t)
         if not self.config.auto_orientation or self.correction.active:
             return None
         top = self.tracker.switch_to(self.requested.top_limb, t)

@@ -19,9 +19,10 @@ curves use, the two sides' crawl radii made unequal (:func:`~.gait.targets`):
   right's (1 - d) rho (d > 0 steers right going forward); where that takes one above
   rho_max, both are lowered by the excess, so the difference 2 d rho stays.
 
-Gains of 0 turn it off. Without a fresh up vector, or after a gap in the gyro longer
-than :data:`MAX_GAP_S`, the command passes unchanged and the next straight command
-latches anew.
+Gains of 0 turn it off. Without a yaw (no gyro yet, or a gap in it longer than
+:data:`MAX_GAP_S`) the command passes unchanged; when the yaw comes back under the same
+command, the heading it then has is held, without the ferry again (the ferry of a
+start is never added twice). A stale up vector does not drop a latched reference.
 """
 
 from __future__ import annotations
@@ -78,7 +79,8 @@ class HeadingHold:
         self._t = t
 
     def _lose(self) -> None:
-        self.psi = self.psi_ref = self._t = self._latched = None
+        """Forget the yaw and the reference; the command in hand stays latched."""
+        self.psi = self.psi_ref = self._t = None
 
     def apply(self, command: GaitCommand, up_gait: Optional[Vector3]) -> GaitCommand:
         """Return ``command`` with its steer (``up_gait``: unit up in the gait frame)."""
@@ -88,13 +90,19 @@ class HeadingHold:
         forward = command.mode == Mode.FORWARD
         p = self.params
         gain = p.heading_hold_gain if forward else p.heading_hold_gain_backward
-        if not straight or gain <= 0.0 or up_gait is None or self.psi is None:
+        if not straight or gain <= 0.0:
             self._latched = self.psi_ref = None
             return command
-        if self._latched != command.mode or self.psi_ref is None:
+        new = self._latched != command.mode
+        if self.psi is None or (new and up_gait is None):
+            return command                    # no yaw, or no up to latch with: unsteered
+        if new:                               # a new straight command: aim uphill
+            assert up_gait is not None
             ferry = p.heading_ferry if forward else p.heading_ferry_backward
             self.psi_ref = self.psi + ferry * float(up_gait[1])
             self._latched = command.mode
+        elif self.psi_ref is None:            # the yaw was lost under it: hold the heading now
+            self.psi_ref = self.psi
         error = float(wrap_angle(self.psi - self.psi_ref))
         d = gain * error if forward else -gain * error
         d = max(-p.heading_max_steer, min(p.heading_max_steer, d))

@@ -171,7 +171,8 @@ class GaitGeneratorNode(Node):
         # covariance[0] = -1: the IMU gives no rates (sensor_msgs/Imu)
         gyro = None if msg.angular_velocity_covariance[0] == -1.0 else (w.x, w.y, w.z)
         try:
-            o = self.core.on_imu((a.x, a.y, a.z), self._now(), gyro)
+            o = self.core.on_imu((a.x, a.y, a.z), self._now(), gyro,
+                                 msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
         except MalformedInput as err:
             self.get_logger().warning(f'refused imu: {err}', throttle_duration_sec=1.0)
             return
