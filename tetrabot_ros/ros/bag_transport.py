@@ -82,7 +82,8 @@ class Recorder:
     A message is written if rmw received it before the stop (``stop.time_ns``): its
     log time is its receive time, so the bag ends at the signal. With ``clock`` (the
     node's clock on ``use_sim_time``, as ``ros2 bag record --use-sim-time``) its log and
-    publish times are that clock's time at its arrival: the bag is on simulated time.
+    publish times are that clock's time at its arrival: the bag is on simulated time, and
+    what arrives before the first /clock (the clock still at 0) is not written.
     """
 
     def __init__(self, node, writer, topics=(), regex='', exclude_regex='',
@@ -100,6 +101,7 @@ class Recorder:
         self.clock = clock
         self.stop = stop if stop is not None else StopSignal()
         self.dropped = 0
+        self.before_clock = 0   # on sim time, messages that came before the first /clock
         self.selection = TopicSelection(expand(topics), regex, exclude_regex,
                                         expand(exclude_topics), include_hidden)
         self.qos_overrides = dict(qos_overrides or {})
@@ -163,6 +165,11 @@ class Recorder:
             return False
         if self.clock is not None:
             log_time = self.clock.now().nanoseconds
+            if log_time == 0:   # no /clock yet: not recorded, as ros2 bag record does
+                self.before_clock += 1
+                self._warn_once('/clock', 'use_sim_time: waiting for /clock; messages '
+                                'before it are not recorded')
+                return False
             self.writer.write(topic, data, log_time, log_time)
             return True
         self.writer.write(topic, data, log_time, info.get('source_timestamp') or log_time)
