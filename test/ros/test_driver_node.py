@@ -283,11 +283,12 @@ def test_signal_writes_the_safe_state_before_exit(start_node, ros_node, tmp_path
 
 @pytest.mark.slow
 def test_backend_loss_writes_the_safe_state_and_exits(start_node, ros_node, tmp_path):
-    # 150 writes at rate_hz 50: 3 s, time for discovery and the climb to 2 bar first
+    # 750 writes at rate_hz 50: 15 s, time for discovery and the climb to 2 bar first (a
+    # loaded CI machine took over 3 s to discover the driver)
     proc, record = start_driver(start_node, tmp_path, **{'mock.fault': 'link_lost',
-                                                         'mock.fault_after': 150})
+                                                         'mock.fault_after': 750})
     probe = Probe(ros_node, proc)
-    probe.hold([2e5] * 12, lambda: proc.proc.poll() is not None, timeout=15)
+    probe.hold([2e5] * 12, lambda: proc.proc.poll() is not None, timeout=30)
     assert proc.wait(timeout=10) == 1, proc.output()
     rec = read_record(record)
     assert (rec.pa == 2e5).all(axis=1).any()
