@@ -281,7 +281,7 @@ class Generator:
         Raises MalformedInput for an unusable sample.
         """
         self.tracker.update(accel, t)
-        if gyro is not None:
+        if gyro is not None and self.hold.enabled:
             self.hold.update(gyro, self.tracker.fresh_up(t, self.config.imu_timeout),
                              stamp or t)
         if not self.config.auto_orientation or self.correction.active:
@@ -326,10 +326,11 @@ class Generator:
         """
         pressures, limbs, state = (None, None, None) if into is None else into
         was_correcting = self.correction.active
-        command, source = self.selector.select(t, self.up(t))
+        up = self.up(t)
+        command, source = self.selector.select(t, up)
         if was_correcting and not self.correction.active:
             self.info(f'self-correction ended: {self.correction.result}')
-        out = self.gait.step(t, self.hold.apply(command.gait, self.up(t)))
+        out = self.gait.step(t, self.hold.apply(command.gait, up))
         self.t_last_step = t
         state = state_values(out, self.gait, self.requested, self.correction.active,
                              self.selector.estop_source is not None,
