@@ -83,7 +83,9 @@ class Recorder:
     log time is its receive time, so the bag ends at the signal. With ``clock`` (the
     node's clock on ``use_sim_time``, as ``ros2 bag record --use-sim-time``) its log and
     publish times are that clock's time at its arrival: the bag is on simulated time, and
-    what arrives before the first /clock (the clock still at 0) is not written.
+    what arrives before the first /clock (the clock still at 0) is not written, but for a
+    latched topic's (transient local) last messages: they hold at the start, and are
+    written at the first time the clock gives.
     """
 
     def __init__(self, node, writer, topics=(), regex='', exclude_regex='',
@@ -102,6 +104,7 @@ class Recorder:
         self.stop = stop if stop is not None else StopSignal()
         self.dropped = 0
         self.before_clock = 0   # on sim time, messages that came before the first /clock
+        self._held = {}         # latched topic: its messages before the first /clock (deque)
         self.selection = TopicSelection(expand(topics), regex, exclude_regex,
                                         expand(exclude_topics), include_hidden)
         self.qos_overrides = dict(qos_overrides or {})
@@ -118,6 +121,7 @@ class Recorder:
 
     def discover(self):
         """Subscribe to every wanted topic that has a publisher and is not subscribed yet."""
+        from collections import deque
         from functools import partial
 
         from tetrabot_ros.bag.msgdefs import DefinitionNotFound
@@ -147,6 +151,8 @@ class Recorder:
                 self.writer.add_topic(name, types[0], qos_profiles=offers,
                                       type_hash=type_hash, definition='')
             request = self.qos_overrides.get(name) or adapt_request_to_offers(offers)
+            if request.get('durability') == 'transient_local':
+                self._held[name] = deque(maxlen=max(1, int(request.get('depth') or 1)))
             self.subscriptions[name] = self.node.create_subscription(
                 msg_class, name, partial(self._on_message, name), qos_from_dict(request),
                 raw=True)
@@ -166,10 +172,17 @@ class Recorder:
         if self.clock is not None:
             log_time = self.clock.now().nanoseconds
             if log_time == 0:   # no /clock yet: not recorded, as ros2 bag record does
-                self.before_clock += 1
+                if topic in self._held:
+                    self._held[topic].append(data)
+                else:
+                    self.before_clock += 1
                 self._warn_once('/clock', 'use_sim_time: waiting for /clock; messages '
-                                'before it are not recorded')
+                                'before it are not recorded (latched topics are, at the '
+                                'first /clock)')
                 return False
+            for name, held in self._held.items():
+                while held:
+                    self.writer.write(name, held.popleft(), log_time, log_time)
             self.writer.write(topic, data, log_time, log_time)
             return True
         self.writer.write(topic, data, log_time, info.get('source_timestamp') or log_time)
