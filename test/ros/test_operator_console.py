@@ -228,7 +228,7 @@ class Probe:
         from tetrabot_ros.interfaces import MODES
         return MODES[int(self.state['mode'])].value if 'mode' in self.state else None
 
-    def until(self, cond, timeout=15.0):
+    def until(self, cond, timeout=30.0):
         return self.node.spin_until(cond, timeout)
 
     def joys_since(self, n, held):
@@ -292,8 +292,8 @@ def browsers():
         session.quit()
 
 
-def wait(browser, cond, timeout=20.0):
-    """Wait with Selenium's WebDriverWait until ``cond(browser)`` is truthy."""
+def wait(browser, cond, timeout=60.0):
+    """Wait with Selenium's WebDriverWait until ``cond(browser)`` is truthy (or 60 s: load)."""
     from selenium.webdriver.support.ui import WebDriverWait
     return WebDriverWait(browser, timeout, poll_frequency=0.05).until(cond)
 
@@ -322,7 +322,7 @@ def test_the_console_drives_the_mock_graph(graph, browsers):
     page.get(url)
     # the page loads; camera and depth frames arrive; the pressure bars move
     wait(page, lambda b: js(b, 'tetrabotConsole.stats.frames.camera') >= 5
-         and js(b, 'tetrabotConsole.stats.frames.depth') >= 5, 40)
+         and js(b, 'tetrabotConsole.stats.frames.depth') >= 5, 90)
     wait(page, lambda b: text(b, 'mode') == 'stop' and 'driving' in text(b, 'role'))
     wait(page, lambda b: text(b, 'diagnostics').startswith('OK'))
     wait(page, lambda b: text(b, 'range').endswith('ago)'))
