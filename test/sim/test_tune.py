@@ -46,7 +46,7 @@ def test_the_tuner_climbs_toward_the_best_gait_of_a_known_landscape(tmp_path):
     """CMA-ES maximises the score: a forward speed that peaks at lead 0.2 s, beta 1 is found."""
     pytest.importorskip('cma')
 
-    def study(n, seed, params, rho, seconds, jobs=1):
+    def study(n, seed, params, rho, seconds, jobs=1, modes=None):
         miss = 10.0 * (params.shaped_lead_s - 0.2) ** 2 + 0.05 * (params.shaped_beta - 1) ** 2
         dx = 5.0 * 12.0 * (1.0 - miss)                         # mm in 5 s: 12 mm/s at best
         return Study(seed, rho, [None] * n, [Case('forward', rho)],
@@ -92,3 +92,22 @@ def test_a_short_tuner_run_writes_a_gait_file_that_round_trips_and_resumes(tmp_p
     assert '1 run now, 3 from the log' in capsys.readouterr().out
     # a log of another run is refused
     assert main(argv[:-2] + ['--seed', '4', '--evaluations', '4']) == 1
+
+
+def test_a_tuner_of_some_modes_asks_the_study_for_them_and_logs_them(tmp_path):
+    pytest.importorskip('cma')
+    asked = []
+
+    def study(n, seed, params, rho, seconds, jobs=1, modes=None):
+        asked.append(modes)
+        return Study(seed, rho, [None] * n, [Case('backward', rho)],
+                     [[motion(dx=-20.0)] for _ in range(n)], seconds, 0.0, [], 0.0)
+
+    config = TuneConfig(n=2, evaluations=3, popsize=2, modes=('backward',),
+                        space={'shaped_lean_backward_rho': (-0.08, 0.08),
+                               'heading_hold_gain_backward': (0.0, 6.0)})
+    tune(load_params(), config, tmp_path / 'log.jsonl', study=study)
+    assert asked == [('backward',)] * 3
+    header = json.loads((tmp_path / 'log.jsonl').read_text().splitlines()[0])['header']
+    assert header['modes'] == ['backward']
+    assert 'modes' not in TuneConfig().header()       # the logs of every mode still resume

@@ -70,6 +70,15 @@ def test_every_mode_at_both_radii_and_stop_once():
     assert (curve['curve_right'].rho_left, curve['curve_right'].rho_right) == (0.08, 0.04)
 
 
+def test_a_study_of_some_modes_has_only_their_cases():
+    assert [c.label for c in cases(0.08, 0.12, ('backward',))] == ['backward 0.08',
+                                                                   'backward 0.12']
+    assert [c.label for c in cases(0.08, 0.12, ('stop', 'turn_left'))] == [
+        'turn_left 0.08', 'turn_left 0.12', 'stop']
+    with pytest.raises(ValueError, match='backwards'):
+        cases(0.08, 0.12, ('backwards',))
+
+
 # --- the definition, on hand-made trajectories ------------------------------------------
 def motion(dx_mm=0.0, dy_mm=0.0, yaw_rad=0.0, seconds=5.0, upright=1.0, bump_mm=0.0):
     """Return the Motion of a straight, even run to (dx, dy, yaw), out by ``bump_mm`` midway."""
@@ -180,3 +189,16 @@ def test_a_tiny_study_through_the_cli_reports_its_runs_the_same_in_any_number_of
             numbers = [k for k, v in a.items() if isinstance(v, float)]
             assert [a[k] for k in numbers] == pytest.approx([b[k] for k in numbers],
                                                             rel=1e-9, abs=1e-9)
+
+
+def test_the_cli_study_of_some_modes_runs_only_their_cases(capsys, tmp_path):
+    pytest.importorskip('mujoco')
+    from tetrabot_ros.tools.cli import main
+
+    assert main(['twin', '--randomize', '1', '--seconds', '0.2', '--jobs', '1', '--modes',
+                 'backward', 'stop', '--plot', str(tmp_path / 's.png'), '--json']) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [c['label'] for c in out['cases']] == ['backward 0.08', 'backward 0.12', 'stop']
+    assert main(['twin', '--randomize', '1', '--modes', 'sideways']) == 1   # a ValueError
+    assert 'sideways' in capsys.readouterr().err
+    assert main(['twin', '--modes', 'stop']) == 1

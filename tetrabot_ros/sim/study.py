@@ -139,11 +139,15 @@ class Case:
         return GaitCommand(Mode(self.mode), self.rho, self.rho)
 
 
-def cases(rho, rho_max):
-    """Return every moving mode at ``rho`` and at ``rho_max``, then ``stop`` once."""
+def cases(rho, rho_max, modes=MODES):
+    """Return the moving ``modes`` at ``rho`` and at ``rho_max``, then ``stop`` once if named."""
+    unknown = sorted(set(modes) - set(MODES))
+    if unknown or not modes:
+        raise ValueError(f'study modes {unknown or "(none)"}: choose from {", ".join(MODES)}')
     radii = (rho,) if rho == rho_max else (rho, rho_max)
-    return [Case(mode, r) for r in radii for mode in MODES if mode != 'stop'] + [
-        Case('stop', 0.0)]
+    return [Case(mode, r) for r in radii for mode in MODES
+            if mode != 'stop' and mode in modes] + (
+        [Case('stop', 0.0)] if 'stop' in modes else [])
 
 
 @dataclass(frozen=True)
@@ -266,9 +270,9 @@ class Study:
 
 
 def run_study(n, seed, params, rho, seconds, jobs=1, settle_s=1.0, on_run=None,
-              scheduler=None, executor=None):
+              scheduler=None, executor=None, modes=MODES):
     """
-    Return the :class:`Study` of ``n`` samples (``seed``) of every case at ``rho``, rho_max.
+    Return the :class:`Study` of ``n`` samples (``seed``) of ``modes`` at ``rho``, rho_max.
 
     ``jobs`` > 1 runs the (sample, case) runs in that many processes (spawned: no
     inherited threads); ``scheduler``, a Dask scheduler's address, on its workers
@@ -278,7 +282,7 @@ def run_study(n, seed, params, rho, seconds, jobs=1, settle_s=1.0, on_run=None,
     run ends, in the calling process.
     """
     physics = sample_physics(n, seed)
-    todo = cases(rho, params.rho_max)
+    todo = cases(rho, params.rho_max, modes)
     jobs_list = [(i, j, p, c, params, seconds, settle_s)
                  for i, p in enumerate(physics) for j, c in enumerate(todo)]
     motions = [[None] * len(todo) for _ in physics]

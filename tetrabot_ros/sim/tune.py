@@ -29,7 +29,7 @@ import time
 import numpy as np
 
 from .executors import open_executor
-from .study import moves_named_way, run_study
+from .study import MODES, moves_named_way, run_study
 from ..model.params import ModelParams
 
 #: Speeds [mm/s] and yaw rates [rad/s] that count as 1 in the score.
@@ -111,12 +111,16 @@ class TuneConfig:
     space: dict = field(default_factory=lambda: dict(SPACE))
     jobs: int = 1
     scheduler: str = None            # a Dask scheduler's address: the runs go to its workers
+    modes: tuple = MODES             # the study's modes the score is of
 
     def header(self):
         """Return what a log must agree on to be resumed (all but the budget, jobs, scheduler)."""
-        return {'n': self.n, 'seed': self.seed, 'rho': self.rho, 'seconds': self.seconds,
-                'sigma0': self.sigma0, 'popsize': self.popsize,
-                'space': {k: list(v) for k, v in self.space.items()}}
+        header = {'n': self.n, 'seed': self.seed, 'rho': self.rho, 'seconds': self.seconds,
+                  'sigma0': self.sigma0, 'popsize': self.popsize,
+                  'space': {k: list(v) for k, v in self.space.items()}}
+        if tuple(self.modes) != MODES:     # a log of every mode has no 'modes'
+            header['modes'] = list(self.modes)
+        return header
 
 
 def to_params(base, config, u):
@@ -192,7 +196,8 @@ def tune(base, config, log_path, on_eval=None, study=run_study):
         else:
             wall = time.perf_counter()
             cases = case_scores(study(config.n, config.seed, params, config.rho,
-                                      config.seconds, jobs=config.jobs, **where))
+                                      config.seconds, jobs=config.jobs, modes=config.modes,
+                                      **where))
             record = {'i': k, 'x': x, 'score': min(cases.values()), 'cases': cases,
                       'wall_s': time.perf_counter() - wall}
             with log.open('a') as f:

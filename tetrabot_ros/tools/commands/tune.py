@@ -41,6 +41,9 @@ def add_arguments(p):
                    help='the parameters to search (default: every one of '
                         'tetrabot_ros.sim.tune.SPACE; HOLD_SPACE adds the heading '
                         "hold's gains)")
+    p.add_argument('--modes', metavar='MODE', nargs='+',
+                   help="score only these of the study's modes (default: every mode; e.g. "
+                        'backward, with --params of its own, to tune it apart)')
     p.add_argument('--jobs', type=positive_int, default=1,
                    help='processes per study (default %(default)s)')
     add_scheduler_argument(p, "every evaluation's runs")
@@ -49,6 +52,7 @@ def add_arguments(p):
 def run(args):
     """Run the tuner; progress on stderr, the result on stdout; return the exit status."""
     from ...model.params import load_params, read_gait_file, write_gait_file
+    from ...sim.study import cases, MODES
     from ...sim.tune import HOLD_SPACE, SPACE, tune, TuneConfig
 
     base = load_params(args.config, **(read_gait_file(args.gait) if args.gait else {}))
@@ -58,10 +62,12 @@ def run(args):
         raise ValueError(f'--params: {", ".join(unknown)} not searchable; choose from '
                          f'{", ".join(searchable)}')
     space = {name: searchable[name] for name in (args.params or SPACE)}
+    modes = tuple(args.modes or MODES)
+    cases(args.rho, base.rho_max, modes)     # a ValueError names an unknown mode
     config = TuneConfig(n=args.n, seed=args.seed, rho=args.rho, seconds=args.seconds,
                         evaluations=args.evaluations, sigma0=args.sigma0,
                         popsize=args.popsize or 0, space=space, jobs=args.jobs,
-                        scheduler=args.scheduler)
+                        scheduler=args.scheduler, modes=modes)
     best = [None]
 
     def progress(record, resumed):
@@ -73,8 +79,9 @@ def run(args):
               f'(best {best[0]:+.3f}; worst case {worst}) {how}',
               file=sys.stderr, flush=True)
 
+    which = 'every mode' if config.modes == MODES else ', '.join(config.modes)
     print(f'# {config.evaluations} evaluations of {config.n} samples (seed {config.seed}) x '
-          f'every mode, {config.seconds:g} s each; searching {", ".join(space)}; log '
+          f'{which}, {config.seconds:g} s each; searching {", ".join(space)}; log '
           f'{args.log}' + (f'; on the Dask scheduler {args.scheduler}' if args.scheduler
                            else ''), file=sys.stderr, flush=True)
     try:

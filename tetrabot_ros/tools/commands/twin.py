@@ -52,6 +52,9 @@ def add_arguments(p):
     p.add_argument('--jobs', type=positive_int, default=os.cpu_count() or 1,
                    help='with --randomize: processes to run the samples in (default: the '
                         'CPU count); the results do not depend on it')
+    p.add_argument('--modes', metavar='MODE', nargs='+',
+                   help="with --randomize: only these of the study's modes (default: every "
+                        'mode, stop included)')
     add_scheduler_argument(p, "--randomize's runs")
     p.add_argument('--plot', metavar='PNG', default='twin_study.png',
                    help='with --randomize: the picture of the speed and yaw rate '
@@ -114,6 +117,9 @@ def run(args):
     params, twin_params, scene, command = _setup(args)
     if args.scheduler and not args.randomize:
         raise ValueError('--scheduler runs the study: give --randomize N too')
+    if args.modes and not args.randomize:
+        raise ValueError("--modes selects the study's modes: give --randomize N too "
+                         '(one run takes --mode)')
     if args.randomize:
         return _study(args, params)
     if args.topple:
@@ -240,13 +246,14 @@ def _sweep(args, params, twin_params, scene):
 def _study(args, params):
     """Run the robustness study (``--randomize``): progress on stderr, the report, a plot."""
     from ...model.params import gait_names
-    from ...sim.study import cases, report, run_study
+    from ...sim.study import cases, MODES, report, run_study
 
     for flag in ('friction', 'scene', 'topple', 'sweep', 'video', 'path'):
         if getattr(args, flag):
             raise ValueError(f'--randomize runs its own twins (friction sampled, no scene, '
                              f'no video or path); drop --{flag}')
-    jobs = min(args.jobs, args.randomize * len(cases(args.rho, params.rho_max)))
+    modes = tuple(args.modes or MODES)
+    jobs = min(args.jobs, args.randomize * len(cases(args.rho, params.rho_max, modes)))
     where = f'on the Dask scheduler {args.scheduler}' if args.scheduler else \
         f'{jobs} process(es)'
 
@@ -254,10 +261,12 @@ def _study(args, params):
         print(f'[{done}/{total}] sample {i} {case.label:18s} {motion.speed(case.mode):+8.2f} '
               f'mm/s {motion.yaw_rate:+7.3f} rad/s', file=sys.stderr, flush=True)
 
-    print(f'# {args.randomize} samples (seed {args.seed}) x every mode, {args.seconds:g} s '
+    which = 'every mode' if modes == MODES else ', '.join(modes)
+    print(f'# {args.randomize} samples (seed {args.seed}) x {which}, {args.seconds:g} s '
           f'each, {where}', file=sys.stderr, flush=True)
     numbers = report(run_study(args.randomize, args.seed, params, args.rho, args.seconds,
-                               jobs=jobs, on_run=progress, scheduler=args.scheduler))
+                               jobs=jobs, on_run=progress, scheduler=args.scheduler,
+                               modes=modes))
     numbers['tau_ticks'] = params.gait_period_ticks
     numbers['pressure_map'] = params.pressure_map
     numbers['gait'] = {name: getattr(params, name) for name in gait_names()}
