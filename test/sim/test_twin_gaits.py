@@ -55,9 +55,9 @@ def test_forward_moves_plus_x(tau):
 
 @pytest.mark.parametrize('tau', [
     pytest.param(100, marks=pytest.mark.xfail(strict=True, reason=(
-        'measured: at tau = 100 (1 Hz) backward drifts +X (+82 mm in 5 s; +16 mm on the '
+        'measured: at tau = 100 (1 Hz) backward drifts +X (+104 mm in 5 s; +30 mm on the '
         'linear map, whose clipping weakens every stroke); a 10 ms regulator makes it '
-        'worse (+121 mm), so not the ITV3050 lag but the limb dynamics at 1 Hz; at tau = '
+        'worse (+139 mm), so not the ITV3050 lag but the limb dynamics at 1 Hz; at tau = '
         '400 it goes -X. README, "Digital twin"'))),
     400])
 def test_backward_moves_minus_x(tau):
@@ -79,9 +79,9 @@ def test_turns_spin_the_named_way_in_place_and_mirror(tau):
 
 @pytest.mark.parametrize('tau', [
     pytest.param(100, marks=pytest.mark.xfail(strict=True, reason=(
-        'measured: at tau = 100 rho3 0.04 / rho4 0.10 goes left (+133 mm x, +132 mm y in '
-        '5 s) but the heading turns right (-0.029 rad; +0.237 rad on the linear map, whose '
-        'clipping cut the larger stroke most; -0.231 rad with a 10 ms regulator); the '
+        'measured: at tau = 100 rho3 0.04 / rho4 0.10 goes left (+139 mm x, +146 mm y in '
+        '5 s) but the heading turns right (-0.035 rad; +0.187 rad on the linear map, whose '
+        'clipping cut the larger stroke most; -0.259 rad with a 10 ms regulator); the '
         'fast strokes move the robot by their dynamics, as backward; at tau = 400 it '
         'curves left. README, "Digital twin"'))),
     400])

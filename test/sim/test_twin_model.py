@@ -144,6 +144,22 @@ def test_a_vented_robot_is_floppy_and_slumps():
     assert heights[0.0] < heights[PARAMS.pressure_offset_bar] - 0.01, heights
 
 
+def test_a_robot_at_rest_holds_on_a_3_deg_floor_as_coulomb_friction_does():
+    """A slope of tan 3 deg = 0.05, far under friction 1, must not creep (at impratio 1 it did)."""
+    crept = {}
+    for impratio in (1.0, TwinParams().impratio):
+        stiff = TwinParams(stiffness_vented=0.075, stiffness_per_bar=12.0,  # x1.5
+                           floor_tilt=np.radians(3.0), impratio=impratio)
+        t = Twin(PARAMS, stiff)
+        t.command(np.full(12, PARAMS.pressure_offset_bar))
+        t.advance(1.0)
+        start = np.array(t.pose()[0][:2])
+        t.advance(5.0)
+        crept[impratio] = 1e3 * float(np.hypot(*(np.array(t.pose()[0][:2]) - start)))
+    assert crept[TwinParams().impratio] < 1.0, crept      # measured 0.41 mm in 5 s
+    assert crept[1.0] > 2.0, crept                         # measured 5.8 mm: the soft creep
+
+
 def test_a_missing_mujoco_says_how_to_install_it(monkeypatch):
     monkeypatch.setitem(sys.modules, 'mujoco', None)
     with pytest.raises(ImportError, match=r'tetrabot_ros\[sim\]|rosdep'):

@@ -56,13 +56,17 @@ class TwinParams:
     hinge_range: float = 0.6          # rad, each hinge's limit
     floor_tilt: float = 0.0           # rad, the floor's slope (0: level)
     floor_tilt_direction: float = 0.0  # rad, the downhill azimuth in the floor plane
+    #: MuJoCo's frictional-to-normal constraint impedance ratio: at its default of 1 the
+    #: soft friction let a robot at rest creep down a 3 deg slope at up to 1 mm/s with
+    #: friction 1.05 (Coulomb friction holds it: tan 3 deg = 0.05); 10 holds it.
+    impratio: float = 10.0
 
     def __post_init__(self):
         """Check the values; raise ValueError naming the one to fix."""
         if not isinstance(self.segments, int) or self.segments < 8:
             raise ValueError(f'segments must be an integer >= 8, got {self.segments!r}')
         for name in ('limb_diameter', 'limb_mass', 'hub_radius', 'timestep', 'servo_period',
-                     'armature', 'hinge_range'):
+                     'armature', 'hinge_range', 'impratio'):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
                 raise ValueError(f'{name} must be a finite number > 0, got {v!r}')
@@ -213,7 +217,7 @@ def build_mjcf(limb_length, twin=None, scene=None, start_height=None):
     return f"""<mujoco model="tetrabot_twin">
 <compiler angle="radian" autolimits="true"/>
 <option timestep="{_f(tp.timestep)}" gravity="{_f(*gravity(tp))}" integrator="implicitfast"
-  cone="elliptic"/>
+  cone="elliptic" impratio="{_f(tp.impratio)}"/>
 <visual><quality shadowsize="0" offsamples="0"/><global offwidth="640" offheight="480"/></visual>
 <default>
   <joint armature="{_f(tp.armature)}" range="{_f(-tp.hinge_range, tp.hinge_range)}"/>
