@@ -25,10 +25,15 @@
       output_max_v: 10.0
       bits: 16
       record_path: ''             # append every write to this CSV (tests)
-      fault: ''                   # '' | write_error | stuck | link_lost
+      fault: ''                   # '' | write_error | stuck | link_lost | a channel fault
       fault_after: 0              # good writes before the fault
       fault_count: 0              # write_error: failing writes (0 = all)
       stuck_channel: 0            # stuck: physical channel index
+      # channel faults (docs/commissioning.md): swapped_outputs | swapped_monitors | dead |
+      # slow | leak | noisy | monitor_gain, on fault_channel (and fault_other_channel)
+      fault_channel: 0
+      fault_other_channel: 1
+      fault_size: 0.0             # slow: tau factor, leak: bar/s, noisy: bar rms; 0 = default
     nidaqmx:
       ao_channels: Dev1/ao0:11    # PCI-6704 voltage outputs
       ai_channels: ''             # monitor read-back, e.g. Dev2/ai0:11 ('' = none)

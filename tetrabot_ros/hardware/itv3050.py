@@ -17,11 +17,12 @@ class RegulatorBank:
     Output pressures of ``n`` regulators following their setpoints.
 
     A setpoint acts after ``dead_time_s``; the output then approaches it with
-    time constant ``tau_s`` (exact solution between setpoint changes).
+    time constant ``tau_s`` (exact solution between setpoint changes), one for all
+    regulators or one each (an array of ``n``).
     """
 
     def __init__(self, n, tau_s=0.1, dead_time_s=0.02, t0=0.0, p0_pa=0.0):
-        if tau_s <= 0 or dead_time_s < 0:
+        if np.any(np.asarray(tau_s) <= 0) or dead_time_s < 0:
             raise ValueError('tau_s must be > 0 and dead_time_s >= 0')
         self.tau_s = tau_s
         self.dead_time_s = dead_time_s

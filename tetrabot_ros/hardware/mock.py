@@ -11,7 +11,11 @@ close, flushed line by line so another process can follow it; read it with
 :func:`read_record`. Faults, counted in writes so tests are deterministic:
 ``write_error`` (writes after ``fault_after`` fail, ``fault_count`` of them or all
 if 0), ``stuck`` (``stuck_channel`` keeps its setpoint), ``link_lost`` (read-back
-stops: ``read`` raises LinkLost; writes still arrive).
+stops: ``read`` raises LinkLost; writes still arrive). The channel faults of
+:mod:`.channel_faults` (``swapped_outputs``, ``swapped_monitors``, ``dead``, ``slow``,
+``leak``, ``noisy``, ``monitor_gain``) act from the first write on ``fault_channel`` (and
+``fault_other_channel``), with ``fault_size``. ``regulator_map`` (default: the channel
+map) is the regulators' own monitor scaling, for a channel map that is not the rig's.
 """
 
 from dataclasses import dataclass
@@ -21,10 +25,11 @@ import time
 import numpy as np
 
 from .base import Backend, BackendError, BackendUnavailable, LinkLost, Option
+from .channel_faults import CHANNEL_FAULTS, ChannelFault
 from .itv3050 import quantise, RegulatorBank
 from ..model.topology import channel_name, CHANNELS
 
-FAULTS = ('', 'write_error', 'stuck', 'link_lost')
+FAULTS = ('', 'write_error', 'stuck', 'link_lost') + CHANNEL_FAULTS
 CLOSED_MARK = '# closed'
 
 
@@ -39,21 +44,39 @@ class MockBackend(Backend):
         'output_max_v': Option(10.0, 'analog output and input range, high end', 'V'),
         'bits': Option(16, 'converter resolution', 'bits'),
         'record_path': Option('', 'append every write to this CSV file (empty: off)'),
-        'fault': Option('', 'inject a fault: write_error, stuck or link_lost (empty: none)'),
+        'fault': Option('', 'inject a fault: write_error, stuck, link_lost, or a channel '
+                            'fault: swapped_outputs, swapped_monitors, dead, slow, leak, noisy, '
+                            'monitor_gain (empty: none)'),
         'fault_after': Option(0, 'number of good writes before the fault starts'),
         'fault_count': Option(0, 'write_error: number of failing writes (0: all)'),
         'stuck_channel': Option(0, 'stuck: physical channel index that stops following'),
+        'fault_channel': Option(0, 'channel fault: its physical channel index (of a swapped '
+                                   'pair, the first)'),
+        'fault_other_channel': Option(1, 'swapped_outputs, swapped_monitors: the second '
+                                         'channel of the pair'),
+        'fault_size': Option(0.0, 'slow: time-constant factor (3), leak: loss in bar/s (0.2), '
+                                  'noisy: rms in bar (0.05), monitor_gain: the gain (1.2); 0: '
+                                  'the default in brackets'),
     }
 
     def __init__(self, channel_map, tau_s=0.1, dead_time_s=0.02, output_min_v=-10.0,
                  output_max_v=10.0, bits=16, record_path='', fault='', fault_after=0,
-                 fault_count=0, stuck_channel=0, clock=time.monotonic):
+                 fault_count=0, stuck_channel=0, fault_channel=0, fault_other_channel=1,
+                 fault_size=0.0, clock=time.monotonic, regulator_map=None):
         super().__init__(channel_map)
         if fault not in FAULTS:
             raise BackendUnavailable(f'mock.fault must be one of {FAULTS}, got {fault!r}')
+        self.channel_fault = None
+        if fault in CHANNEL_FAULTS:
+            try:
+                self.channel_fault = ChannelFault(fault, fault_channel, fault_other_channel,
+                                                  fault_size)
+            except ValueError as err:
+                raise BackendUnavailable(f'mock.fault {err}') from None
+            tau_s = self.channel_fault.regulator_tau(tau_s)
         if not 0 <= stuck_channel < CHANNELS:
             raise BackendUnavailable(f'mock.stuck_channel must be 0..{CHANNELS - 1}')
-        for key, value in (('tau_s', tau_s), ('dead_time_s', dead_time_s)):
+        for key, value in (('tau_s', np.max(tau_s)), ('dead_time_s', dead_time_s)):
             if not math.isfinite(value):
                 raise BackendUnavailable(f'mock.{key} must be a finite number, not {value}')
         if not (output_max_v > output_min_v and 1 <= bits <= 32):
@@ -66,6 +89,7 @@ class MockBackend(Backend):
         self._fault, self._fault_after, self._fault_count = fault, fault_after, fault_count
         self._stuck = stuck_channel
         self._clock = clock
+        self._regulator_map = regulator_map or channel_map   # the monitors' own scaling
         self._good_writes = 0
         self._failed_writes = 0
         self._stuck_value = None
@@ -91,6 +115,8 @@ class MockBackend(Backend):
         t = self._clock()
         volts = quantise(self.channel_map.to_volts(pressures_pa), *self._range)
         target = self.channel_map.from_volts(volts)
+        if self.channel_fault is not None:
+            target = self.channel_fault.to_regulators(t, target, self.bank.dead_time_s)
         if self._fault == 'stuck' and self._faulty():
             if self._stuck_value is None:
                 self._stuck_value = self.bank.pressure(t)[self._stuck]
@@ -105,7 +131,11 @@ class MockBackend(Backend):
         """Return the pressures the monitor outputs show now."""
         if self._fault == 'link_lost' and self._faulty():
             raise LinkLost('mock: injected link loss, no read-back from the regulators')
-        monitor = self.channel_map.to_monitor_volts(self.bank.pressure(self._clock()))
+        t = self._clock()
+        pressures = self.bank.pressure(t)
+        if self.channel_fault is not None:
+            pressures = self.channel_fault.to_monitors(t, pressures)
+        monitor = self._regulator_map.to_monitor_volts(pressures)
         return self.channel_map.from_monitor_volts(quantise(monitor, *self._range))
 
     def close(self):
