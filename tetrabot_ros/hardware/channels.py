@@ -152,6 +152,21 @@ def channel_map_from_dict(doc, where='channel map'):
     return ChannelMap(tuple(backend), tuple(scaling))
 
 
+def channel_map_dict(channel_map):
+    """Return ``channel_map`` as channels.yaml has it: defaults, then what differs per channel."""
+    defaults = Scaling()
+    doc = {'defaults': {f.name: getattr(defaults, f.name) for f in fields(Scaling)},
+           'channels': []}
+    for index, (channel, scaling) in enumerate(zip(channel_map.backend_channel,
+                                                   channel_map.scaling)):
+        limb, muscle = divmod(index, MUSCLES)
+        entry = {'limb': limb + 1, 'muscle': muscle + 1, 'channel': int(channel)}
+        entry.update({f.name: float(getattr(scaling, f.name)) for f in fields(Scaling)
+                      if getattr(scaling, f.name) != getattr(defaults, f.name)})
+        doc['channels'].append(entry)
+    return doc
+
+
 def load_channel_map(path):
     """Return the ChannelMap in the YAML file at ``path``."""
     try:

@@ -24,6 +24,7 @@ import argparse
 import dataclasses
 import sys
 
+from ..hardware.mock import MockBackend
 from ..model.joystick import VOLTAGE_MARGIN_V
 from ..model.params import (load_params, ModelParams, ParamError, parameter_sources, rcl_scalar,
                             ros_type)
@@ -388,6 +389,12 @@ TWIN = (
     Param('friction', 'double', 1.0, (0.0, 10.0), '',
           "sliding friction of robot and floor (the tips' friction tape); a scene's "
           '`friction` overrides it'),
+    Param('regulator_tau_s', 'double', MockBackend.options['tau_s'].default, (0.001, 10.0), 's',
+          "the simulated regulators' time constant (`tetrabot commission` measures the rig's "
+          'and writes it to regulators.yaml)'),
+    Param('regulator_dead_time_s', 'double', MockBackend.options['dead_time_s'].default,
+          (0.0, 1.0), 's',
+          "the simulated regulators' dead time"),
     Param('floor_tilt_deg', 'double', 0.0, (0.0, 30.0), 'deg',
           "the floor's slope (gravity tilted; the robustness study draws 0-3)"),
     Param('floor_tilt_direction_deg', 'double', 0.0, (-180.0, 180.0), 'deg',

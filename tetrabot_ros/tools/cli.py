@@ -18,7 +18,8 @@ import importlib
 import sys
 
 #: The subcommands, in the order ``tetrabot --help`` lists them.
-SUBCOMMANDS = ('demo', 'gait', 'offline', 'record', 'replay', 'calibrate', 'twin', 'tune')
+SUBCOMMANDS = ('commission', 'demo', 'gait', 'offline', 'record', 'replay', 'calibrate', 'twin',
+               'tune')
 
 
 def describe(module):
