@@ -2,7 +2,9 @@
 Channel faults to inject into simulated regulators: the faults ``tetrabot commission`` names.
 
 One :class:`ChannelFault` sits between a backend's setpoints and its regulator model
-and between the regulators and the monitor read-back:
+(:meth:`~ChannelFault.to_regulators`), between the regulators and the muscles
+(:meth:`~ChannelFault.in_muscles`) and between the muscles and the monitor read-back
+(:meth:`~ChannelFault.to_monitors`); the mock and the twin use it alike:
 
 - ``swapped_outputs``: the setpoints of ``channel`` and ``other`` reach each other's
   regulator; ``swapped_monitors``: their monitor wires are swapped;
@@ -71,14 +73,20 @@ class ChannelFault:
         self._last = target
         return target
 
-    def to_monitors(self, t, pressures_pa):
-        """Return what the monitor inputs read of the regulator ``pressures_pa`` at ``t``."""
-        seen = np.array(pressures_pa, dtype=float)
+    def in_muscles(self, t, pressures_pa):
+        """Return the muscle pressures at ``t`` of the regulator outputs ``pressures_pa``."""
+        out = np.array(pressures_pa, dtype=float)
         k = self.channel
         if self.kind == 'leak':
-            seen[k] = max(seen[k] - self.size * PA_PER_BAR * max(t - self._held_since[k], 0.0),
-                          0.0)
-        elif self.kind == 'noisy':
+            out[k] = max(out[k] - self.size * PA_PER_BAR * max(t - self._held_since[k], 0.0),
+                         0.0)
+        return out
+
+    def to_monitors(self, pressures_pa):
+        """Return what the monitor inputs read of the muscle pressures ``pressures_pa``."""
+        seen = np.array(pressures_pa, dtype=float)
+        k = self.channel
+        if self.kind == 'noisy':
             seen[k] += self._rng.normal(0.0, self.size * PA_PER_BAR)
         elif self.kind == 'monitor_gain':
             seen[k] *= self.size

@@ -133,8 +133,9 @@ class MockBackend(Backend):
             raise LinkLost('mock: injected link loss, no read-back from the regulators')
         t = self._clock()
         pressures = self.bank.pressure(t)
-        if self.channel_fault is not None:
-            pressures = self.channel_fault.to_monitors(t, pressures)
+        fault = self.channel_fault
+        if fault is not None:
+            pressures = fault.to_monitors(fault.in_muscles(t, pressures))
         monitor = self._regulator_map.to_monitor_volts(pressures)
         return self.channel_map.from_monitor_volts(quantise(monitor, *self._range))
 

@@ -92,9 +92,9 @@ class Param:
 
 # --- the tables ----------------------------------------------------------------------
 def _option_rows(prefix, options):
-    """Return the rows of hardware options (``hardware.Option``) under ``prefix.``."""
-    return tuple(Param(f'{prefix}.{key}', ros_type(opt.default), opt.default, None, opt.unit,
-                       opt.description) for key, opt in options.items())
+    """Return the rows of hardware options (``hardware.Option``) under ``prefix.`` ('': none)."""
+    return tuple(Param(f'{prefix}.{key}' if prefix else key, ros_type(opt.default), opt.default,
+                       None, opt.unit, opt.description) for key, opt in options.items())
 
 
 #: Every node's executor row (tetrabot_ros.ros.session.executor_for spins the node on it).
@@ -395,6 +395,11 @@ TWIN = (
     Param('regulator_dead_time_s', 'double', MockBackend.options['dead_time_s'].default,
           (0.0, 1.0), 's',
           "the simulated regulators' dead time"),
+    Param('fault', 'string', '', None, '',
+          'inject a channel fault (docs/commissioning.md): swapped_outputs, swapped_monitors, '
+          'dead, slow, leak, noisy, monitor_gain (empty: none)'),
+    *_option_rows('', {k: MockBackend.options[k] for k in (
+        'fault_channel', 'fault_other_channel', 'fault_size')}),
     Param('floor_tilt_deg', 'double', 0.0, (0.0, 30.0), 'deg',
           "the floor's slope (gravity tilted; the robustness study draws 0-3)"),
     Param('floor_tilt_direction_deg', 'double', 0.0, (-180.0, 180.0), 'deg',

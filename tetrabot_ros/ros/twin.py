@@ -18,17 +18,18 @@ Serves the sim backend's UNIX datagram socket (``hardware.sim``: 12 setpoints in
                 calibration of the rendered cameras (sim.camera); sensor-data QoS
 
 Parameters: socket, scene_file, real_time_factor, publish_rate_hz, friction,
-regulator_tau_s, regulator_dead_time_s, floor_tilt_deg, floor_tilt_direction_deg,
-odom_frame, base_frame, camera_fps, left_frame_id, right_frame_id, video_file, video_fps
-and the model parameters (config/tetrabot.yaml); see the README, section "Digital twin".
-A step that fails stops the node with exit 1: the driver then sees no answer and reports
-the backend lost. ``video_file`` and the stereo frames are rendered in the step thread
-(outside the lock the socket thread takes), ``video_file`` closed at shutdown (SIGINT,
-SIGTERM). A twin that steps slower than ``real_time_factor`` while it renders the camera
-lowers the camera's rate (halved per 3 s window, down to camera_min_fps) and logs each
-change once with the measured factor (sim.pacing); its closing line gives the simulated
-and wall seconds and their ratio. With the graph on the twin's /clock (use_sim_time)
-slower than real time is slower, not wrong.
+regulator_tau_s, regulator_dead_time_s, fault, fault_channel, fault_other_channel,
+fault_size, floor_tilt_deg, floor_tilt_direction_deg, odom_frame, base_frame,
+camera_fps, left_frame_id, right_frame_id, video_file, video_fps and the model
+parameters (config/tetrabot.yaml); see the README, section "Digital twin". A step that
+fails stops the node with exit 1: the driver then sees no answer and reports the backend
+lost. ``video_file`` and the stereo frames are rendered in the step thread (outside the
+lock the socket thread takes), ``video_file`` closed at shutdown (SIGINT, SIGTERM). A
+twin that steps slower than ``real_time_factor`` while it renders the camera lowers the
+camera's rate (halved per 3 s window, down to camera_min_fps) and logs each change once
+with the measured factor (sim.pacing); its closing line gives the simulated and wall
+seconds and their ratio. With the graph on the twin's /clock (use_sim_time) slower than
+real time is slower, not wrong.
 
 usage: twin [--ros-args --params-file config/tetrabot.yaml -p scene_file:=ledge.yaml]
 """
@@ -51,6 +52,7 @@ from .lifecycle import ConfigError, run_node
 from .parameters import declare_model_parameters, declare_parameters, TWIN
 from .stereo_camera import camera_info_msg
 from ..hardware.base import BackendUnavailable
+from ..hardware.channel_faults import ChannelFault
 from ..hardware.sim import SET, TwinServer
 from ..interfaces import seconds_stamp, Topic
 from ..model.pressure import PA_PER_BAR
@@ -114,8 +116,10 @@ class TwinNode(Node):
                                  floor_tilt=math.radians(p['floor_tilt_deg']),
                                  floor_tilt_direction=math.radians(
                                      p['floor_tilt_direction_deg']))
+            fault = (ChannelFault(p['fault'], p['fault_channel'], p['fault_other_channel'],
+                                  p['fault_size']) if p['fault'] else None)
             self.twin = Twin(model, physics, scene, tau_s=p['regulator_tau_s'],
-                             dead_time_s=p['regulator_dead_time_s'])
+                             dead_time_s=p['regulator_dead_time_s'], fault=fault)
         except (ImportError, ValueError) as err:
             raise ConfigError(f'twin: {err}') from None
         try:
@@ -198,7 +202,7 @@ class TwinNode(Node):
                     self.get_logger().warning(f'refused setpoints: {err}',
                                               throttle_duration_sec=1.0)
                     raise
-            return self.twin.bank.pressure(self.twin.t) * PA_PER_BAR
+            return self.twin.measured() * PA_PER_BAR
 
     def _serve(self):
         while not self.stop.is_set():

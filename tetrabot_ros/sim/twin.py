@@ -13,6 +13,11 @@ Pressure path, one control tick at a time (:meth:`Twin.command`, :meth:`Twin.adv
    held by position servos whose stiffness grows with the limb's mean pressure
    (``TwinParams``: a vented limb is floppy).
 
+A :class:`~tetrabot_ros.hardware.channel_faults.ChannelFault` (``fault``) miswires,
+kills, slows or leaks one channel as the mock's ``mock.fault`` does; a swapped output
+bends the other muscle, a swapped monitor only misreads. :meth:`Twin.measured` is
+what the regulators' monitor outputs read.
+
 Sensors: a hub IMU (acceleration including gravity, angular rate, orientation) and the
 ground-truth hub pose. Needs the ``mujoco`` package (:func:`import_mujoco` says how to
 install it).
@@ -29,6 +34,7 @@ from ..hardware.itv3050 import RegulatorBank
 from ..hardware.mock import MockBackend
 from ..install_hint import install_line
 from ..model.kinematics import config_from_lengths, limb_axes
+from ..model.pressure import PA_PER_BAR
 
 LIMBS, MUSCLES = 4, 3
 #: The side-by-side stereo frame (width, height) of :meth:`Twin.stereo_frame`: two 320x240 eyes.
@@ -67,10 +73,11 @@ class Twin:
 
     Time ``t`` is simulated seconds from 0. ``twin`` holds the physical parameters
     (:class:`TwinParams`); ``tau_s`` and ``dead_time_s`` the regulator lag (default:
-    the mock backend's).
+    the mock backend's); ``fault`` a ChannelFault or None.
     """
 
-    def __init__(self, params, twin=None, scene=None, tau_s=None, dead_time_s=None):
+    def __init__(self, params, twin=None, scene=None, tau_s=None, dead_time_s=None,
+                 fault=None):
         """Build the model, start at rest with every muscle at the pre-pressure."""
         mujoco = import_mujoco()
         self._mj = mujoco
@@ -80,8 +87,10 @@ class Twin:
             build_mjcf(params.limb_length, self.twin, scene))
         self.data = mujoco.MjData(self.model)
         lag = MockBackend.options
+        tau_s = lag['tau_s'].default if tau_s is None else tau_s
+        self.fault = fault
         self.bank = RegulatorBank(
-            LIMBS * MUSCLES, lag['tau_s'].default if tau_s is None else tau_s,
+            LIMBS * MUSCLES, tau_s if fault is None else fault.regulator_tau(tau_s),
             lag['dead_time_s'].default if dead_time_s is None else dead_time_s,
             t0=0.0, p0_pa=params.pressure_offset_bar)
         self._hub = self.model.body('hub').id
@@ -96,7 +105,7 @@ class Twin:
         self._hinges = [None] * LIMBS        # per limb: the (theta, phi) last solved
         self.theta = np.zeros(LIMBS)
         self.phi = np.zeros(LIMBS)
-        self._apply(self.bank.pressure(0.0))
+        self._apply(self.muscles())
         self._mj.mj_forward(self.model, self.data)
 
     @property
@@ -124,7 +133,23 @@ class Twin:
             i = int(np.flatnonzero(out)[0])
             raise ValueError(f'twin: pressure channel {i} = {p[i]:.6g} bar is outside '
                              f'[{lo}, {hi}] bar; nothing was applied')
+        if self.fault is not None:
+            p = self.fault.to_regulators(self.t, p * PA_PER_BAR,
+                                         self.bank.dead_time_s) / PA_PER_BAR
         self.bank.set_target(self.t, p)
+
+    def muscles(self):
+        """Return the 12 muscle pressures now [bar]: the regulator outputs, less a leak."""
+        p = self.bank.pressure(self.t)
+        if self.fault is None:
+            return p
+        return self.fault.in_muscles(self.t, p * PA_PER_BAR) / PA_PER_BAR
+
+    def measured(self):
+        """Return what the 12 monitor outputs read now [bar]."""
+        if self.fault is None:
+            return self.muscles()
+        return self.fault.to_monitors(self.muscles() * PA_PER_BAR) / PA_PER_BAR
 
     def advance(self, dt, guard=None):
         """
@@ -140,7 +165,7 @@ class Twin:
         while steps > 0:
             n = min(chunk, steps)
             with guard:
-                self._apply(self.bank.pressure(self.t))
+                self._apply(self.muscles())
             self._mj.mj_step(self.model, self.data, nstep=n)
             steps -= n
 
