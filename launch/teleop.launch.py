@@ -44,6 +44,9 @@ ARGUMENTS = (
     ('twin', 'false', 'start the twin node, the MuJoCo robot (backend:=sim starts it)'),
     ('teleop_config', 'teleop.yaml',
      'params file of joystick_mapper and gait_generator (a name in config/ or a path)'),
+    ('commissioned', '', "regulators.yaml of tetrabot commission: the rig's measured channel "
+                         'scaling and regulator lag for pressure_driver, gait_generator and the '
+                         'twin (empty: none)'),
     # pressure_driver backend options; empty: config/driver.yaml's value.
     ('mock.fault', '', 'fault injection: write_error, stuck or link_lost'),
     ('mock.fault_after', '', 'good writes before the fault'),
@@ -69,7 +72,8 @@ def _tetrabot_nodes(context, sim_time):
     for executable in graph.enabled(switches, LaunchConfiguration('backend').perform(context)):
         params = graph.params_files(
             executable, config_dir, LaunchConfiguration('teleop_config').perform(context),
-            daq_joystick=switches['daq_joystick'])
+            daq_joystick=switches['daq_joystick'],
+            commissioned=LaunchConfiguration('commissioned').perform(context))
         if executable == 'pressure_driver':
             given = {name: LaunchConfiguration(name).perform(context)
                      for name in ('backend',) + DRIVER_OPTIONS}

@@ -49,6 +49,8 @@ NOT_RUN = {
         'test_teleop_launch.py',
     'daq_joystick --ros-args --params-file config/daq_joystick.yaml -p source:=nidaqmx':
         'needs NI-DAQmx and the PCI-6221',
+    'tetrabot commission --backend nidaqmx': 'needs NI-DAQmx, the PCI-6704 and the monitor '
+        'inputs; test/tools/test_commission_cli.py runs it on the mock',
     'tetrabot calibrate --camera 0': 'needs a stereo camera and a checkerboard',
     'tetrabot calibrate --images views/': "needs the user's checkerboard views",
     'stereo_camera --ros-args --params-file config/stereo.yaml -p left_calibration:=$HOME':

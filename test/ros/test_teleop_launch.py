@@ -59,6 +59,10 @@ def test_params_files_order_and_the_daq_console():
     assert graph.params_files('gait_generator', '/c', daq_joystick=True) == [
         '/c/tetrabot.yaml', '/c/teleop.yaml']
     assert graph.params_files('robot_markers', '/c') == ['/c/tetrabot.yaml']
+    measured = '/lab/commission/regulators.yaml'
+    for node in ('pressure_driver', 'gait_generator', 'twin'):
+        assert graph.params_files(node, '/c', commissioned=measured)[-1] == measured
+    assert measured not in graph.params_files('joystick_mapper', '/c', commissioned=measured)
     with pytest.raises(ValueError):
         graph.params_files('joy_node', '/c')
 

@@ -98,8 +98,18 @@ def overrides(executable, switches=None, backend=None):
     return {}
 
 
-def params_files(executable, config_dir, teleop_config='teleop.yaml', daq_joystick=False):
-    """Return the params-file paths of ``executable``, in load order."""
+#: The nodes that take the measured values of ``tetrabot commission`` (regulators.yaml).
+COMMISSIONED = ('pressure_driver', 'gait_generator', 'twin')
+
+
+def params_files(executable, config_dir, teleop_config='teleop.yaml', daq_joystick=False,
+                 commissioned=''):
+    """
+    Return the params-file paths of ``executable``, in load order.
+
+    ``commissioned``: the regulators.yaml ``tetrabot commission`` wrote ('' none), loaded
+    last by the nodes of :data:`COMMISSIONED`.
+    """
     files = ['tetrabot.yaml']
     for exe, own, _ in NODES:
         if exe == executable:
@@ -109,6 +119,8 @@ def params_files(executable, config_dir, teleop_config='teleop.yaml', daq_joysti
         raise ValueError(f'{executable!r} is not a node of the teleop graph')
     if executable == 'joystick_mapper' and daq_joystick:
         files.append(DAQ_MAPPER_CONFIG)
+    if commissioned and executable in COMMISSIONED:
+        files.append(commissioned)
     return [str(Path(config_dir, name)) for name in files]
 
 
