@@ -102,3 +102,40 @@ def test_commission_on_the_sim_backend_names_a_swapped_pair_of_the_twin(tmp_path
         server.close()
         twin.close()
     assert [(f.kind, f.channels) for f in ident.findings] == [('swapped', (7, 8))]
+
+
+def test_a_stuck_valve_holds_its_first_setpoint():
+    twin = Twin(PARAMS, fault=ChannelFault('stuck', 9))
+    try:
+        twin.command(np.full(12, 0.5))
+        twin.advance(0.5)
+        twin.command(np.full(12, 1.5))
+        twin.advance(1.0)
+        assert twin.measured()[9] == pytest.approx(0.5, abs=0.01)
+        assert twin.measured()[8] == pytest.approx(1.5, abs=0.01)
+    finally:
+        twin.close()
+
+
+def tilt(channel):
+    """Return the change of up in the hub frame after 2 s with ``channel`` at 1 bar, else 0.5."""
+    twin = Twin(PARAMS)
+    try:
+        twin.command(np.full(12, 0.5))
+        twin.advance(1.5)
+        before = twin.up_in_robot()
+        p = np.full(12, 0.5)
+        p[channel] = 1.0
+        twin.command(p)
+        twin.advance(2.0)
+        return twin.up_in_robot() - before
+    finally:
+        twin.close()
+
+
+def test_the_hub_imu_cannot_tell_a_stance_limbs_muscles_2_and_3_apart():
+    """What a motion pass on the IMU alone would miss (docs/commissioning.md)."""
+    m1, m2, m3 = (tilt(k) for k in (3, 4, 5))          # limb 2, a stance limb
+    cos = [a @ b / np.linalg.norm(a) / np.linalg.norm(b) for a, b in ((m2, m3), (m1, m2))]
+    assert cos[0] > 0.99 and cos[1] < -0.99
+    assert min(np.degrees(np.linalg.norm(v)) for v in (m1, m2, m3)) > 1.0

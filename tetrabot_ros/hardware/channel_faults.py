@@ -9,6 +9,8 @@ One :class:`ChannelFault` sits between a backend's setpoints and its regulator m
 - ``swapped_outputs``: the setpoints of ``channel`` and ``other`` reach each other's
   regulator; ``swapped_monitors``: their monitor wires are swapped;
 - ``dead``: the regulator of ``channel`` gives no pressure (unpowered, tube off);
+- ``stuck``: its regulator holds the first setpoint it was given (a stuck valve; the
+  mock has its own ``stuck``, on ``stuck_channel`` after ``fault_after`` writes);
 - ``slow``: its time constant is ``size`` times the others' (default 3);
 - ``leak``: its muscle loses ``size`` bar/s (default 0.2) that the regulator does not
   make up while the setpoint is held; every new setpoint refills it;
@@ -23,7 +25,8 @@ from ..model.pressure import PA_PER_BAR
 from ..model.topology import CHANNELS
 
 #: The faults of one channel (or a pair), and the default of each one's ``size``.
-DEFAULT_SIZE = {'swapped_outputs': 0.0, 'swapped_monitors': 0.0, 'dead': 0.0, 'slow': 3.0,
+DEFAULT_SIZE = {'swapped_outputs': 0.0, 'swapped_monitors': 0.0, 'dead': 0.0, 'stuck': 0.0,
+                'slow': 3.0,
                 'leak': 0.2, 'noisy': 0.05, 'monitor_gain': 1.2}
 CHANNEL_FAULTS = tuple(DEFAULT_SIZE)
 
@@ -51,6 +54,7 @@ class ChannelFault:
         if pair:
             self._order[[channel, other]] = other, channel
         self._rng = np.random.default_rng(seed)
+        self._stuck_at = None
         self._held_since = np.zeros(CHANNELS)
         self._last = np.zeros(CHANNELS)     # the regulators start vented
 
@@ -66,9 +70,11 @@ class ChannelFault:
         target = np.asarray(setpoints_pa, dtype=float)
         if self.kind == 'swapped_outputs':
             target = target[self._order]
-        elif self.kind == 'dead':
+        elif self.kind in ('dead', 'stuck'):
             target = target.copy()
-            target[self.channel] = 0.0
+            if self._stuck_at is None:
+                self._stuck_at = target[self.channel]
+            target[self.channel] = 0.0 if self.kind == 'dead' else self._stuck_at
         self._held_since[target != self._last] = t + acts_after_s
         self._last = target
         return target

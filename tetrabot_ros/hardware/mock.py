@@ -29,7 +29,10 @@ from .channel_faults import CHANNEL_FAULTS, ChannelFault
 from .itv3050 import quantise, RegulatorBank
 from ..model.topology import channel_name, CHANNELS
 
-FAULTS = ('', 'write_error', 'stuck', 'link_lost') + CHANNEL_FAULTS
+#: The channel faults the mock takes from :mod:`.channel_faults`; its ``stuck`` is its own
+#: (after ``fault_after`` writes, on ``stuck_channel``).
+MOCK_CHANNEL_FAULTS = tuple(f for f in CHANNEL_FAULTS if f != 'stuck')
+FAULTS = ('', 'write_error', 'stuck', 'link_lost') + MOCK_CHANNEL_FAULTS
 CLOSED_MARK = '# closed'
 
 
@@ -67,7 +70,7 @@ class MockBackend(Backend):
         if fault not in FAULTS:
             raise BackendUnavailable(f'mock.fault must be one of {FAULTS}, got {fault!r}')
         self.channel_fault = None
-        if fault in CHANNEL_FAULTS:
+        if fault in MOCK_CHANNEL_FAULTS:
             try:
                 self.channel_fault = ChannelFault(fault, fault_channel, fault_other_channel,
                                                   fault_size)
