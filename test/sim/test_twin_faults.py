@@ -5,6 +5,7 @@ A swapped output bends the other muscle's side; a swapped monitor bends the righ
 and only misreads (what pressure alone cannot tell apart, a motion sensor can).
 """
 
+import json
 import threading
 import time
 import uuid
@@ -62,8 +63,9 @@ def test_a_leak_lowers_the_muscle_pressure_the_twin_bends_with():
         twin.close()
 
 
-def test_commission_on_the_sim_backend_names_a_swapped_pair_of_the_twin(tmp_path):
-    twin = Twin(PARAMS, fault=ChannelFault('swapped_outputs', 7, 8))
+def commission_on_twin(tmp_path, fault, motion):
+    """Return the Identification of the sim backend against a twin with ``fault``."""
+    twin = Twin(PARAMS, fault=fault)
     name = f'tetrabot-test-{uuid.uuid4().hex[:8]}'
     server, lock, stop = TwinServer(name), threading.Lock(), threading.Event()
 
@@ -88,11 +90,17 @@ def test_commission_on_the_sim_backend_names_a_swapped_pair_of_the_twin(tmp_path
     threads = [threading.Thread(target=f, daemon=True) for f in (serve, step)]
     for thread in threads:
         thread.start()
+
+    def up():
+        with lock:
+            return twin.up_in_robot()
+
     try:
         backend = create_backend('sim', ChannelMap.default(), socket=name)
         try:
             ident, _, _ = commission(backend, Setup('sim', {}, Limits(), ChannelMap.default()),
-                                     Protocol(up_s=0.8, down_s=0.6), tmp_path)
+                                     Protocol(up_s=0.8, down_s=0.6), tmp_path,
+                                     probe=up if motion else None)
         finally:
             backend.close()
     finally:
@@ -101,7 +109,21 @@ def test_commission_on_the_sim_backend_names_a_swapped_pair_of_the_twin(tmp_path
             thread.join()
         server.close()
         twin.close()
-    assert [(f.kind, f.channels) for f in ident.findings] == [('swapped', (7, 8))]
+    return ident
+
+
+def test_commission_on_the_sim_backend_names_a_swapped_pair_and_the_motion_which(tmp_path):
+    ident = commission_on_twin(tmp_path, ChannelFault('swapped_outputs', 6, 7), motion=True)
+    assert [(f.kind, f.channels) for f in ident.findings] == [
+        ('swapped', (6, 7)), ('swapped_outputs', (6, 7))], [f.text for f in ident.findings]
+    motion = json.loads((tmp_path / 'commission.json').read_text())['motion']
+    assert [7, 8] in motion['not_told_apart'] and len(motion['measured']) == 12
+
+
+def test_swapped_tubes_are_seen_by_the_motion_pass_only(tmp_path):
+    ident = commission_on_twin(tmp_path, ChannelFault('swapped_tubes', 3, 4), motion=True)
+    assert [(f.kind, f.channels) for f in ident.findings] == [('swapped_tubes', (3, 4))], [
+        f.text for f in ident.findings]
 
 
 def test_a_stuck_valve_holds_its_first_setpoint():

@@ -2,12 +2,14 @@
 Channel faults to inject into simulated regulators: the faults ``tetrabot commission`` names.
 
 One :class:`ChannelFault` sits between a backend's setpoints and its regulator model
-(:meth:`~ChannelFault.to_regulators`), between the regulators and the muscles
-(:meth:`~ChannelFault.in_muscles`) and between the muscles and the monitor read-back
-(:meth:`~ChannelFault.to_monitors`); the mock and the twin use it alike:
+(:meth:`~ChannelFault.to_regulators`), at the regulators' outlets, which their monitors
+read (:meth:`~ChannelFault.at_outlets`, :meth:`~ChannelFault.to_monitors`), and in the
+tubes from the outlets to the muscles (:meth:`~ChannelFault.in_muscles`); the mock and
+the twin use it alike:
 
 - ``swapped_outputs``: the setpoints of ``channel`` and ``other`` reach each other's
-  regulator; ``swapped_monitors``: their monitor wires are swapped;
+  regulator; ``swapped_monitors``: their monitor wires are swapped; ``swapped_tubes``:
+  their tubes are (each regulator inflates the other's muscle, the monitors read right);
 - ``dead``: the regulator of ``channel`` gives no pressure (unpowered, tube off);
 - ``stuck``: its regulator holds the first setpoint it was given (a stuck valve; the
   mock has its own ``stuck``, on ``stuck_channel`` after ``fault_after`` writes);
@@ -25,9 +27,9 @@ from ..model.pressure import PA_PER_BAR
 from ..model.topology import CHANNELS
 
 #: The faults of one channel (or a pair), and the default of each one's ``size``.
-DEFAULT_SIZE = {'swapped_outputs': 0.0, 'swapped_monitors': 0.0, 'dead': 0.0, 'stuck': 0.0,
-                'slow': 3.0,
-                'leak': 0.2, 'noisy': 0.05, 'monitor_gain': 1.2}
+DEFAULT_SIZE = {'swapped_outputs': 0.0, 'swapped_monitors': 0.0, 'swapped_tubes': 0.0,
+                'dead': 0.0, 'stuck': 0.0, 'slow': 3.0, 'leak': 0.2, 'noisy': 0.05,
+                'monitor_gain': 1.2}
 CHANNEL_FAULTS = tuple(DEFAULT_SIZE)
 
 
@@ -79,8 +81,8 @@ class ChannelFault:
         self._last = target
         return target
 
-    def in_muscles(self, t, pressures_pa):
-        """Return the muscle pressures at ``t`` of the regulator outputs ``pressures_pa``."""
+    def at_outlets(self, t, pressures_pa):
+        """Return the outlet pressures at ``t`` of regulators at ``pressures_pa`` (a leak)."""
         out = np.array(pressures_pa, dtype=float)
         k = self.channel
         if self.kind == 'leak':
@@ -88,8 +90,13 @@ class ChannelFault:
                          0.0)
         return out
 
+    def in_muscles(self, outlets_pa):
+        """Return the pressure in each muscle, physical order, of the outlet pressures."""
+        outlets = np.asarray(outlets_pa, dtype=float)
+        return outlets[self._order] if self.kind == 'swapped_tubes' else outlets.copy()
+
     def to_monitors(self, pressures_pa):
-        """Return what the monitor inputs read of the muscle pressures ``pressures_pa``."""
+        """Return what the monitor inputs read of the outlet pressures ``pressures_pa``."""
         seen = np.array(pressures_pa, dtype=float)
         k = self.channel
         if self.kind == 'noisy':

@@ -306,3 +306,82 @@ def measured_scaling(channel_map, ident):
         scaling[res.channel] = replace(s, monitor_min_v=round(low, 4),
                                        monitor_max_v=round(low + res.gain * span, 4))
     return ChannelMap(channel_map.backend_channel, tuple(scaling))
+
+
+# --- the motion pass -------------------------------------------------------------------
+@dataclass(frozen=True)
+class MotionThresholds:
+    """When a step's motion counts, and when it is its own muscle's (unit-vector changes)."""
+
+    seen: float = 0.005          # the sensor's change on the expected step (0.3 degrees)
+    moved: float = 0.3           # the measured change, a fraction of the expected one
+    same: float = 0.8            # direction cosine of a change like the expected one
+    alike: float = 0.95          # two channels' expected changes this alike: not told apart
+
+
+def motion_responses(t, motion, protocol):
+    """Return each channel's step change of the motion sensor (12, 3): late hold - rest."""
+    t, motion = np.asarray(t, dtype=float), np.asarray(motion, dtype=float)
+    return np.array([_mean(t, motion, high) - _mean(t, motion, base)
+                     for base, high, _ in (_windows(protocol, k) for k in range(CHANNELS))])
+
+
+def _cos(a, b):
+    return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
+
+
+def blind_pairs(expected, limits=MotionThresholds()):
+    """Return the channel pairs whose steps the sensor does not tell apart."""
+    return [(k, j) for k in range(CHANNELS) for j in range(k + 1, CHANNELS)
+            if min(np.linalg.norm(expected[k]), np.linalg.norm(expected[j])) >= limits.seen
+            and _cos(expected[k], expected[j]) >= limits.alike]
+
+
+def judge_motion(measured, expected, findings=(), limits=MotionThresholds()):
+    """
+    Return the motion pass's findings: steps that do not move the robot as their muscle should.
+
+    ``measured`` and ``expected`` are :func:`motion_responses` of the run and of a healthy
+    twin through the same protocol. A pair the pressure pass found swapped is told
+    apart here: moving as each other's muscle, the outputs are swapped; as their own,
+    the monitors.
+    """
+    out, wrong = [], {}
+    for k in range(CHANNELS):
+        e, m = expected[k], measured[k]
+        if np.linalg.norm(e) < limits.seen or (
+                np.linalg.norm(m) >= limits.moved * np.linalg.norm(e) and
+                _cos(m, e) >= limits.same):
+            continue
+        like = [j for j in range(CHANNELS) if j != k and
+                np.linalg.norm(expected[j]) >= limits.seen and _cos(m, expected[j]) >= limits.same]
+        wrong[k] = like
+    swapped = {f.channels for f in findings if f.kind == 'swapped'}
+    for pair in sorted(swapped):
+        k, j = pair
+        if pair in blind_pairs(expected, limits):
+            continue
+        outputs = j in wrong.get(k, ()) and k in wrong.get(j, ())
+        own = k not in wrong and j not in wrong
+        if outputs or own:
+            whose, which = ('the other', 'outputs') if outputs else ('its own', 'monitors')
+            out.append(Finding(f'swapped_{which}', pair, (
+                f'channel {_names(pair)}: each moves the robot as {whose} muscle should: the '
+                f'{which} are swapped')))
+        wrong.pop(k, None)
+        wrong.pop(j, None)
+    done = set()
+    for k, like in sorted(wrong.items()):
+        if k in done:
+            continue
+        partner = next((j for j in like if k in wrong.get(j, ())), None)
+        if partner is not None:
+            done.add(partner)
+            out.append(Finding('swapped_tubes', (k, partner), (
+                f"channel {_names((k, partner))}: each moves the robot as the other's muscle "
+                'should: tubes swapped')))
+        else:
+            out.append(Finding('motion', (k,), (
+                f'channel {_names((k,))}: the robot does not move as its muscle should (tube '
+                'off, blocked or on another muscle)')))
+    return out

@@ -30,8 +30,8 @@ from .itv3050 import quantise, RegulatorBank
 from ..model.topology import channel_name, CHANNELS
 
 #: The channel faults the mock takes from :mod:`.channel_faults`; its ``stuck`` is its own
-#: (after ``fault_after`` writes, on ``stuck_channel``).
-MOCK_CHANNEL_FAULTS = tuple(f for f in CHANNEL_FAULTS if f != 'stuck')
+#: (after ``fault_after`` writes, on ``stuck_channel``); it has no muscles to swap tubes of.
+MOCK_CHANNEL_FAULTS = tuple(f for f in CHANNEL_FAULTS if f not in ('stuck', 'swapped_tubes'))
 FAULTS = ('', 'write_error', 'stuck', 'link_lost') + MOCK_CHANNEL_FAULTS
 CLOSED_MARK = '# closed'
 
@@ -138,7 +138,7 @@ class MockBackend(Backend):
         pressures = self.bank.pressure(t)
         fault = self.channel_fault
         if fault is not None:
-            pressures = fault.to_monitors(fault.in_muscles(t, pressures))
+            pressures = fault.to_monitors(fault.at_outlets(t, pressures))
         monitor = self._regulator_map.to_monitor_volts(pressures)
         return self.channel_map.from_monitor_volts(quantise(monitor, *self._range))
 

@@ -397,7 +397,7 @@ TWIN = (
           "the simulated regulators' dead time"),
     Param('fault', 'string', '', None, '',
           'inject a channel fault (docs/commissioning.md): swapped_outputs, swapped_monitors, '
-          'dead, stuck, slow, leak, noisy, monitor_gain (empty: none)'),
+          'swapped_tubes, dead, stuck, slow, leak, noisy, monitor_gain (empty: none)'),
     *_option_rows('', {k: MockBackend.options[k] for k in (
         'fault_channel', 'fault_other_channel', 'fault_size')}),
     Param('floor_tilt_deg', 'double', 0.0, (0.0, 30.0), 'deg',

@@ -15,7 +15,7 @@ Pressure path, one control tick at a time (:meth:`Twin.command`, :meth:`Twin.adv
 
 A :class:`~tetrabot_ros.hardware.channel_faults.ChannelFault` (``fault``) miswires,
 kills, slows or leaks one channel as the mock's ``mock.fault`` does; a swapped output
-bends the other muscle, a swapped monitor only misreads. :meth:`Twin.measured` is
+or tube bends the other muscle, a swapped monitor only misreads. :meth:`Twin.measured` is
 what the regulators' monitor outputs read.
 
 Sensors: a hub IMU (acceleration including gravity, angular rate, orientation) and the
@@ -138,18 +138,24 @@ class Twin:
                                          self.bank.dead_time_s) / PA_PER_BAR
         self.bank.set_target(self.t, p)
 
-    def muscles(self):
-        """Return the 12 muscle pressures now [bar]: the regulator outputs, less a leak."""
+    def _outlets(self):
+        """Return the 12 regulator outlet pressures now [bar] (less a leak)."""
         p = self.bank.pressure(self.t)
         if self.fault is None:
             return p
-        return self.fault.in_muscles(self.t, p * PA_PER_BAR) / PA_PER_BAR
+        return self.fault.at_outlets(self.t, p * PA_PER_BAR) / PA_PER_BAR
+
+    def muscles(self):
+        """Return the 12 muscle pressures now [bar], physical order."""
+        if self.fault is None:
+            return self._outlets()
+        return self.fault.in_muscles(self._outlets())
 
     def measured(self):
         """Return what the 12 monitor outputs read now [bar]."""
         if self.fault is None:
-            return self.muscles()
-        return self.fault.to_monitors(self.muscles() * PA_PER_BAR) / PA_PER_BAR
+            return self._outlets()
+        return self.fault.to_monitors(self._outlets() * PA_PER_BAR) / PA_PER_BAR
 
     def advance(self, dt, guard=None):
         """

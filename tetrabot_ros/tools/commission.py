@@ -1,13 +1,11 @@
 """
-The commissioning run through the driver's safety checks, and its report files.
+``tetrabot commission``'s set-up from the driver's parameters, the run and its report files.
 
-:func:`run_protocol` writes the :class:`~tetrabot_ros.hardware.commission.Protocol`'s
-setpoints to a backend through a :class:`~tetrabot_ros.core.safety.Supervisor`, the
-pressure driver's checks (range, slew limit), and always ends with the safe pressure,
-whether the run completes, fails or is interrupted. :func:`write_report` writes
-``commission.txt``, ``commission.json``, ``commission.png`` (the 12 step responses),
-``commission.csv`` (the record) and the measured values as parameter files
-(``channels.yaml``, ``regulators.yaml``).
+:func:`driver_setup` reads the pressure driver's parameters as the driver does;
+:func:`commission` runs the protocol (:mod:`.commission_run`), identifies and judges it,
+and :func:`write_report` writes ``commission.txt``, ``commission.json``,
+``commission.png`` (the 12 step responses), ``commission.csv`` (the record) and the
+measured values as parameter files (``channels.yaml``, ``regulators.yaml``).
 """
 
 from dataclasses import asdict, dataclass
@@ -19,6 +17,7 @@ import time
 import numpy as np
 import yaml
 
+from .commission_run import run_protocol
 from ..core.safety import Limits, Supervisor
 from ..hardware import backend_class, ChannelMap, load_channel_map
 from ..hardware.channels import channel_map_dict
@@ -30,19 +29,6 @@ from ..model.topology import channel_name, CHANNELS
 from ..ros.parameters import backend_parameters, PRESSURE_DRIVER
 
 DRIVER = '/pressure_driver'
-
-#: Writes in a row without a measurement before the run gives up (a CAN board's first
-#: status frames may take a few).
-NO_READING_LIMIT = 25
-
-
-@dataclass
-class Record:
-    """A run: times [s from its start], setpoints written and measured pressures (n, 12) [Pa]."""
-
-    t: np.ndarray
-    commanded: np.ndarray
-    measured: np.ndarray
 
 
 @dataclass
@@ -103,46 +89,6 @@ def check_protocol(protocol, limits):
                 f'{what} {bar:g} is outside the pressure limits {limits.min_pa / PA_PER_BAR:g}'
                 f'..{limits.max_pa / PA_PER_BAR:g} bar (min_pressure_bar, max_pressure_bar '
                 "and the model's pressure_max_bar): choose a pressure inside them")
-
-
-def run_protocol(backend, supervisor, protocol, clock, sleep, progress=None):
-    """
-    Run ``protocol`` on ``backend`` through ``supervisor``; return the Record.
-
-    ``clock()`` gives seconds and ``sleep(s)`` waits (a simulated pair in tests);
-    ``progress(channel)`` is called as each channel's step begins. The last write, on
-    every way out (KeyboardInterrupt included), is the safe pressure.
-    """
-    t, commanded, measured = [], [], []
-    start = clock()
-    steps = int(round(protocol.duration_s * protocol.rate_hz)) + 1
-    starts = {int(round(protocol.step_times(k)[0] * protocol.rate_hz)): k
-              for k in range(CHANNELS)}
-    missing = 0
-    try:
-        for i in range(steps):
-            wait = start + i / protocol.rate_hz - clock()
-            if wait > 0:
-                sleep(wait)
-            if progress and i in starts:
-                progress(starts[i])
-            now = clock()
-            if not supervisor.command(protocol.setpoints_pa(now - start), now):
-                raise ValueError(f'the driver checks refused a step: {supervisor.last_refusal}')
-            out = supervisor.step(now)
-            backend.write(out)
-            reading = backend.read()
-            missing = missing + 1 if reading is None else 0
-            if missing > NO_READING_LIMIT:
-                raise ValueError(f'the {backend.name} backend gives no measured pressures: '
-                                 'commissioning needs the monitor read-back (nidaqmx: set '
-                                 'nidaqmx.ai_channels)')
-            t.append(now - start)
-            commanded.append(out)
-            measured.append(np.full(CHANNELS, np.nan) if reading is None else reading)
-    finally:
-        backend.write(supervisor.go_safe())
-    return Record(np.array(t), np.array(commanded), np.array(measured))
 
 
 def result_doc(ident, protocol, run_s):
@@ -243,25 +189,39 @@ def write_back(out, channel_map, ident):
 
 
 def commission(backend, setup, protocol, out, clock=time.monotonic, sleep=time.sleep,
-               progress=None, thresholds=Thresholds()):
-    """Run, identify, judge and write the report; return (Identification, paths, run_s)."""
+               progress=None, thresholds=Thresholds(), probe=None):
+    """
+    Run, identify, judge and write the report; return (Identification, paths, run_s).
+
+    With ``probe`` (a motion sensor: the up direction in the hub frame) the motion pass
+    (:mod:`.commission_motion`) adds its findings.
+    """
     check_protocol(protocol, setup.limits)
     supervisor = Supervisor(setup.limits, clock())
-    record = run_protocol(backend, supervisor, protocol, clock, sleep, progress)
+    record = run_protocol(backend, supervisor, protocol, clock, sleep, progress, probe)
     run_s = float(record.t[-1])
     ident = identify(record.t, record.commanded, record.measured, protocol)
     judge(ident, thresholds)
-    return ident, write_report(out, record, protocol, ident, setup.channel_map, run_s), run_s
+    motion = None
+    if probe is not None:
+        from .commission_motion import motion_pass
+
+        found, motion = motion_pass(record, protocol, setup.limits, ident.findings)
+        ident.findings += found
+    paths = write_report(out, record, protocol, ident, setup.channel_map, run_s, motion)
+    return ident, paths, run_s
 
 
-def write_report(out, record, protocol, ident, channel_map, run_s):
-    """Write every report file into ``out``; return their paths."""
+def write_report(out, record, protocol, ident, channel_map, run_s, motion=None):
+    """Write every report file into ``out`` (``motion``: the motion pass's JSON); return them."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     paths = [out / 'commission.txt', out / 'commission.json', out / 'commission.csv',
              out / 'commission.png']
     paths[0].write_text(report_text(ident, run_s))
-    paths[1].write_text(json.dumps(result_doc(ident, protocol, run_s), indent=1) + '\n')
+    doc = result_doc(ident, protocol, run_s)
+    doc['motion'] = motion
+    paths[1].write_text(json.dumps(doc, indent=1) + '\n')
     header = 't_s,' + ','.join([f'{channel_name(i)}_command_pa' for i in range(CHANNELS)] +
                                [f'{channel_name(i)}_measured_pa' for i in range(CHANNELS)])
     np.savetxt(paths[2], np.column_stack([record.t, record.commanded, record.measured]),

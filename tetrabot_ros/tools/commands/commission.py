@@ -4,11 +4,13 @@
 With the robot resting and vented, steps each channel in turn (rest, step, rest
 pressure) through the pressure driver's checks, the others held at rest, records the
 commanded and measured pressure of all 12, and names what is miswired, dead, stuck,
-slow, leaking or noisy. Writes a text report, the 12 step responses on one page, a
-JSON result, the record and the measured scaling and lag as parameter files into
---out (docs/commissioning.md). Refuses to run while a node publishes pressure
-commands; Ctrl-C at any point leaves every channel at the safe pressure. Exit status
-0: every channel passed, 1: faults found (or an error), 130: interrupted.
+slow, leaking or noisy. With --motion, an IMU topic is sampled too and each step's
+motion compared with a healthy twin's, which catches swapped tubes. Writes a text
+report, the 12 step responses on one page, a JSON result, the record and the measured
+scaling and lag as parameter files into --out (docs/commissioning.md). Refuses to run
+while a node publishes pressure commands; Ctrl-C at any point leaves every channel at
+the safe pressure. Exit status 0: every channel passed, 1: faults found (or an error),
+130: interrupted.
 """
 
 import sys
@@ -57,6 +59,10 @@ def add_arguments(p):
                    help='DDS discovery wait of that check [s] (default %(default)s)')
     p.add_argument('--no-graph-check', action='store_true',
                    help='skip that check (no ROS graph can reach the regulators)')
+    p.add_argument('--motion', action='store_true',
+                   help="also sample the IMU (--imu-topic) and compare each step's motion "
+                        "with a healthy twin's (needs rclpy and mujoco)")
+    p.add_argument('--imu-topic', default='imu', help='the IMU topic (default %(default)s)')
 
 
 def graph_publishers(topic, wait_s):
@@ -66,6 +72,23 @@ def graph_publishers(topic, wait_s):
     except ImportError:
         return None
     return topic_publishers(topic, wait_s)
+
+
+def motion_probe(args):
+    """Return the ImuProbe of --imu-topic, or None without --motion; ValueError says why not."""
+    if not args.motion:
+        return None
+    try:
+        from ...ros.imu_probe import ImuProbe
+        from ...sim.twin import import_mujoco
+
+        import_mujoco()
+    except ImportError as err:
+        raise ValueError(f'--motion needs rclpy and mujoco: {err}') from None
+    try:
+        return ImuProbe(args.imu_topic, max(args.graph_wait, 3.0))
+    except RuntimeError as err:
+        raise ValueError(str(err)) from None
 
 
 def run(args):
@@ -93,9 +116,12 @@ def run(args):
                   f'{args.command_topic}; stop it (and the pressure driver) first',
                   file=sys.stderr)
             return 1
+    probe = motion_probe(args)
     try:
         backend = create_backend(setup.backend, setup.channel_map, **setup.options)
     except BackendUnavailable as err:
+        if probe:
+            probe.close()
         raise ValueError(str(err)) from None
 
     def interrupt(signum, frame):
@@ -111,7 +137,7 @@ def run(args):
     try:
         with routed(interrupt):
             ident, paths, run_s = commission(backend, setup, protocol, args.out,
-                                             progress=progress)
+                                             progress=progress, probe=probe and probe.up)
     except KeyboardInterrupt:
         print(f'interrupted: every channel set to the safe pressure ({safe:g} bar)',
               file=sys.stderr)
@@ -122,6 +148,8 @@ def run(args):
         return 1
     finally:
         backend.close()
+        if probe:
+            probe.close()
     print(open(paths[0]).read(), end='')
     print('wrote ' + ', '.join(str(p) for p in paths))
     return 1 if ident.findings else 0
