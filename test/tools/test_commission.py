@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from tetrabot_ros.core.safety import Limits, Supervisor
 from tetrabot_ros.hardware import ChannelMap, create_backend, load_channel_map
-from tetrabot_ros.hardware.commission import Protocol
+from tetrabot_ros.hardware.commission import identify, judge, Protocol
 from tetrabot_ros.hardware.mock import MockBackend, read_record
 from tetrabot_ros.model.params import load_params, params_file_sections
 from tetrabot_ros.ros.parameters import TWIN
@@ -185,3 +185,15 @@ def test_can_backend_over_the_virtual_bus_with_the_simulated_board(tmp_path):
     for res in ident.channels:
         assert res.tau_s == pytest.approx(0.1, rel=0.2)
     assert sent.max() <= round(1.0 / 9 * 65535) and np.all(sent[-1] == round(0.5 / 9 * 65535))
+
+
+def test_a_monitor_that_also_sees_another_channel_is_named_crossed(tmp_path):
+    clock = SimClock()
+    backend = MockBackend(ChannelMap.default(), clock=clock)
+    record = run_protocol(backend, Supervisor(Limits(), 0.0), Protocol(), clock, clock.sleep)
+    shared = record.measured.copy()
+    shared[:, 5] += 0.5 * (record.measured[:, 4] - 0.5 * BAR)    # 4's regulator on 5's wire
+    ident = identify(record.t, record.commanded, shared, Protocol())
+    judge(ident)
+    assert [(f.kind, f.channels) for f in ident.findings] == [('crossed', (4, 5))]
+    assert 'a step on 4 moves 5 by 50% of the step' in ident.findings[0].text

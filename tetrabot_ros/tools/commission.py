@@ -19,7 +19,7 @@ import yaml
 
 from .commission_run import run_protocol
 from ..core.safety import Limits, Supervisor
-from ..hardware import backend_class, ChannelMap, load_channel_map
+from ..hardware import backend_class, BACKENDS, ChannelMap, load_channel_map
 from ..hardware.channels import channel_map_dict
 from ..hardware.commission import (identify, judge, measured_scaling, regulator_lag,
                                    Thresholds, trusted)
@@ -47,8 +47,9 @@ def driver_setup(params_files=(), overrides=None, backend=None):
 
     ``params_files`` are read as the driver reads them (its ``/**/pressure_driver``
     sections, later files winning), then ``overrides`` ({name: value}); the model
-    parameters in the files' ``/**`` sections set ``pressure_max_bar``, ``max_step_bar``
-    and ``tick``. The limits are the stricter of the driver's and the model's.
+    parameters the files give the gait generator (``/**``, ``/**/gait_generator``) set
+    ``pressure_max_bar``, ``max_step_bar`` and ``tick``. The limits are the stricter of
+    the driver's and the model's.
     """
     driver = {row.name: row.default for row in PRESSURE_DRIVER}
     model = {}
@@ -62,8 +63,7 @@ def driver_setup(params_files=(), overrides=None, backend=None):
     if backend:
         driver['backend'] = backend
     rows = {row.name for row in PRESSURE_DRIVER} | {
-        f'{name}.{key}' for name in ('mock', 'nidaqmx', 'can', 'sim')
-        for key in backend_class(name).options}
+        f'{name}.{key}' for name in BACKENDS for key in backend_class(name).options}
     unknown = sorted(set(overrides or {}) - rows)
     if unknown:
         raise ValueError(f'no pressure_driver parameter {", ".join(unknown)}')
