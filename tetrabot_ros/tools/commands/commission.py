@@ -91,12 +91,41 @@ def motion_probe(args):
         raise ValueError(str(err)) from None
 
 
+def check_graph(args):
+    """Return 1 (refused, said why) if a node publishes on --command-topic, else None."""
+    if args.no_graph_check:
+        return None
+    found = graph_publishers(args.command_topic, args.graph_wait)
+    if found is None:
+        print(f'warning: rclpy is not importable, so nobody checked that no node publishes '
+              f'on {args.command_topic}: stop every gait before going on', file=sys.stderr)
+    elif found:
+        print(f'tetrabot commission: refused: {", ".join(found)} publishes on '
+              f'{args.command_topic}; stop it (and the pressure driver) first',
+              file=sys.stderr)
+        return 1
+    return None
+
+
 def run(args):
     """Check the ROS graph, run the steps, write the report; return the exit status."""
+    from ...signals import routed
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    with routed(interrupt):
+        try:
+            return _run(args)
+        except KeyboardInterrupt:
+            print('interrupted before any channel moved', file=sys.stderr)
+            return 130
+
+
+def _run(args):
     from ...hardware import BackendError, BackendUnavailable, create_backend
     from ...hardware.commission import Protocol
     from ...model.topology import channel_name
-    from ...signals import routed
     from ..commission import commission, driver_setup
 
     try:
@@ -104,28 +133,18 @@ def run(args):
         setup = driver_setup(args.params_file, overrides, args.backend)
         protocol = Protocol(args.rest_bar, args.step_bar, args.settle_s, args.up_s,
                             args.down_s, args.rate_hz)
+        refused = check_graph(args)
+        if refused:
+            return refused
+        probe = motion_probe(args)
     except BackendUnavailable as err:
         raise ValueError(str(err)) from None
-    if not args.no_graph_check:
-        found = graph_publishers(args.command_topic, args.graph_wait)
-        if found is None:
-            print(f'warning: rclpy is not importable, so nobody checked that no node publishes '
-                  f'on {args.command_topic}: stop every gait before going on', file=sys.stderr)
-        elif found:
-            print(f'tetrabot commission: refused: {", ".join(found)} publishes on '
-                  f'{args.command_topic}; stop it (and the pressure driver) first',
-                  file=sys.stderr)
-            return 1
-    probe = motion_probe(args)
     try:
         backend = create_backend(setup.backend, setup.channel_map, **setup.options)
     except BackendUnavailable as err:
         if probe:
             probe.close()
         raise ValueError(str(err)) from None
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
 
     def progress(k):
         print(f'stepping channel {k} ({channel_name(k)}) ...', flush=True)
@@ -135,9 +154,8 @@ def run(args):
           f'{protocol.rest_bar:g} -> {protocol.step_bar:g} -> {protocol.rest_bar:g} bar',
           flush=True)
     try:
-        with routed(interrupt):
-            ident, paths, run_s = commission(backend, setup, protocol, args.out,
-                                             progress=progress, probe=probe and probe.up)
+        ident, paths, run_s = commission(backend, setup, protocol, args.out,
+                                         progress=progress, probe=probe and probe.up)
     except KeyboardInterrupt:
         print(f'interrupted: every channel set to the safe pressure ({safe:g} bar)',
               file=sys.stderr)
