@@ -157,7 +157,12 @@ def tilt(channel):
 
 def test_the_hub_imu_cannot_tell_a_stance_limbs_muscles_2_and_3_apart():
     """What a motion pass on the IMU alone would miss (docs/commissioning.md)."""
-    m1, m2, m3 = (tilt(k) for k in (3, 4, 5))          # limb 2, a stance limb
+    from tetrabot_ros.hardware.commission import blind_pairs, MotionThresholds
+
+    changes = np.array([tilt(k) for k in range(12)])
+    m1, m2, m3 = changes[3:6]                           # limb 2, a stance limb
     cos = [a @ b / np.linalg.norm(a) / np.linalg.norm(b) for a, b in ((m2, m3), (m1, m2))]
-    assert cos[0] > 0.99 and cos[1] < -0.99
+    assert MotionThresholds().same < cos[0] < 0.99 and cos[1] < -0.95   # 0.94 and -0.98
     assert min(np.degrees(np.linalg.norm(v)) for v in (m1, m2, m3)) > 1.0
+    # each stance limb's muscles 2 and 3, and nothing else (the top limb's tilt 13x less)
+    assert blind_pairs(changes) == [(4, 5), (7, 8), (10, 11)]

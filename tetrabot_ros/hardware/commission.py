@@ -316,7 +316,6 @@ class MotionThresholds:
     seen: float = 0.005          # the sensor's change on the expected step (0.3 degrees)
     moved: float = 0.3           # the measured change, a fraction of the expected one
     same: float = 0.8            # direction cosine of a change like the expected one
-    alike: float = 0.95          # two channels' expected changes this alike: not told apart
 
 
 def motion_responses(t, motion, protocol):
@@ -330,11 +329,23 @@ def _cos(a, b):
     return float(a @ b / (np.linalg.norm(a) * np.linalg.norm(b)))
 
 
+def _passes(measured, expected, limits):
+    """Return whether a step's ``measured`` change counts as its ``expected`` one."""
+    return (np.linalg.norm(measured) >= limits.moved * np.linalg.norm(expected) and
+            _cos(measured, expected) >= limits.same)
+
+
 def blind_pairs(expected, limits=MotionThresholds()):
-    """Return the channel pairs whose steps the sensor does not tell apart."""
+    """
+    Return the channel pairs whose steps the motion pass does not tell apart.
+
+    Those whose expected changes would each pass :func:`judge_motion`'s check for the
+    other (alike in direction and size): their tubes swapped move the robot as expected.
+    """
     return [(k, j) for k in range(CHANNELS) for j in range(k + 1, CHANNELS)
             if min(np.linalg.norm(expected[k]), np.linalg.norm(expected[j])) >= limits.seen
-            and _cos(expected[k], expected[j]) >= limits.alike]
+            and _passes(expected[j], expected[k], limits)
+            and _passes(expected[k], expected[j], limits)]
 
 
 def judge_motion(measured, expected, findings=(), limits=MotionThresholds()):
@@ -349,9 +360,7 @@ def judge_motion(measured, expected, findings=(), limits=MotionThresholds()):
     out, wrong = [], {}
     for k in range(CHANNELS):
         e, m = expected[k], measured[k]
-        if np.linalg.norm(e) < limits.seen or (
-                np.linalg.norm(m) >= limits.moved * np.linalg.norm(e) and
-                _cos(m, e) >= limits.same):
+        if np.linalg.norm(e) < limits.seen or _passes(m, e, limits):
             continue
         like = [j for j in range(CHANNELS) if j != k and
                 np.linalg.norm(expected[j]) >= limits.seen and _cos(m, expected[j]) >= limits.same]
