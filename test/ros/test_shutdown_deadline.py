@@ -1,5 +1,5 @@
 """
-A node whose stop hangs still exits: run_node's shutdown deadline (faulthandler).
+A node or a recorder whose stop hangs still exits: the shutdown deadline (faulthandler).
 
 A node process of run_node whose ``on_shutdown`` never returns gets SIGTERM; it must
 exit with status 1 soon after the deadline (set to 1 s here) and leave every thread's
@@ -48,3 +48,33 @@ def test_a_node_whose_shutdown_hangs_exits_at_the_deadline_with_its_stacks(ros_e
             proc.wait()
     out = log.read_text()
     assert 'Timeout (0:00:01)!' in out and 'in on_shutdown' in out, out
+
+
+RECORDER = textwrap.dedent("""
+    import sys, threading
+    from tetrabot_ros.ros import bag_transport, lifecycle
+    from tetrabot_ros.tools.cli import main
+
+    lifecycle.SHUTDOWN_DEADLINE_S = 1.0
+    bag_transport.Recorder.drain = lambda self, budget=0.3: threading.Event().wait()
+    sys.exit(main(['record', '-o', sys.argv[1], 'chatter']))
+""")
+
+
+@pytest.mark.ros
+def test_a_recorder_whose_stop_hangs_exits_at_the_deadline_with_its_stacks(ros_env, tmp_path):
+    log = tmp_path / 'recorder.log'
+    proc = processes.start([sys.executable, '-c', RECORDER, str(tmp_path / 'bag')], log=log,
+                           env=ros_env)
+    try:
+        assert processes.wait_for(lambda: 'Recording to' in log.read_text()
+                                  or proc.poll() is not None, 30), log.read_text()
+        assert proc.poll() is None, log.read_text()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=20) == 1, log.read_text()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    out = log.read_text()
+    assert 'Timeout (0:00:01)!' in out and 'in <lambda>' in out, out

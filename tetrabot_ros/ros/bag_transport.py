@@ -215,13 +215,36 @@ class Recorder:
 
 
 def record(args):
-    """Record until SIGINT, SIGTERM or SIGHUP, then close the bag; return the exit status."""
+    """
+    Record until SIGINT, SIGTERM or SIGHUP, then close the bag; return the exit status.
+
+    From the signal on the recorder has the nodes' shutdown deadline to exit
+    (:func:`~.lifecycle.shutdown_deadline`: a hang prints every thread's stack).
+    """
+    import faulthandler
+
     from tetrabot_ros.bag.qos import load_overrides
+
+    from .lifecycle import shutdown_deadline
 
     overrides = (load_overrides(args.qos_profile_overrides_path)
                  if args.qos_profile_overrides_path else {})
     stop = StopSignal()
-    with routed(stop.trip):  # before the bag exists: it is always closed
+    arm_deadline = shutdown_deadline()
+
+    def on_stop(*signal_args):
+        arm_deadline()
+        stop.trip(*signal_args)
+
+    try:
+        return _record_until(args, stop, on_stop, overrides)
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+
+
+def _record_until(args, stop, on_stop, overrides):
+    """Open the bag, record until ``stop``, close the bag, say what it holds; return 0."""
+    with routed(on_stop):  # before the bag exists: it is always closed
         from tetrabot_ros.bag.writer import BagWriter, default_bag_name
 
         writer = BagWriter(args.output or default_bag_name(), compression=args.compression,

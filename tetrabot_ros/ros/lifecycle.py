@@ -38,6 +38,22 @@ __all__ = ['ConfigError', 'run_node']
 SHUTDOWN_DEADLINE_S = 10.0
 
 
+def shutdown_deadline():
+    """
+    Return ``arm(*_)``: its first call gives the process SHUTDOWN_DEADLINE_S s to exit.
+
+    Past it ``faulthandler`` prints every thread's stack to stderr and exits with status
+    1; ``faulthandler.cancel_dump_traceback_later()`` disarms it.
+    """
+    armed = []
+
+    def arm(*_):
+        if not armed:
+            armed.append(True)
+            faulthandler.dump_traceback_later(SHUTDOWN_DEADLINE_S, exit=True)
+    return arm
+
+
 def _rcl_message(err):
     """Return rcl's error message on one line, without its source locations."""
     text = ' '.join(str(err).split())
@@ -69,12 +85,7 @@ def run_node(make_node, argv=None, doc=''):
         return 0
     stop = threading.Event()
     status = 0
-    armed = []
-
-    def arm_deadline():
-        if not armed:
-            armed.append(True)
-            faulthandler.dump_traceback_later(SHUTDOWN_DEADLINE_S, exit=True)
+    arm_deadline = shutdown_deadline()
 
     def on_stop(*_):
         arm_deadline()
