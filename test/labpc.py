@@ -151,9 +151,17 @@ class Launch:
         return node_list(self.env)
 
     def interrupt(self, timeout=5.0):
-        """SIGINT ``ros2 launch`` (Ctrl-C); return the s until it and its nodes are gone."""
+        """
+        Ctrl-C: SIGINT ``ros2 launch``'s process group; return the s until all of it is gone.
+
+        A terminal signals the whole foreground group, the launch and its nodes. Signalled
+        alone, launch can sit on its Shutdown event while its nodes print nothing
+        (ros2/launch_ros#199): in one CI check it forwarded nothing in 5 s.
+        """
+        import os
+
         start = time.monotonic()
-        self.proc.send_signal(2)
+        os.killpg(self.proc.pid, 2)
         try:
             self.proc.wait(timeout=timeout)
         except subprocess.TimeoutExpired:

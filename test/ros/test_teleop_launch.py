@@ -9,11 +9,13 @@ with SIGINT, the driver respawned after a backend loss.
 """
 
 import ast
+import contextlib
 import importlib.metadata
 import importlib.util
 import json
 import os
 from pathlib import Path
+import signal
 import statistics
 import uuid
 
@@ -179,8 +181,12 @@ def lab(tmp_path_factory, ros_env):
             yield env, children
     finally:
         labpc.stop_daemon(env)
-        left = processes.wait_for(lambda: not labpc.leftovers(env), 10)
-        assert left, f'left running: {labpc.leftovers(env)}'
+        gone = processes.wait_for(lambda: not labpc.leftovers(env), 10)
+        left = labpc.leftovers(env)
+        for pid, _ in left:    # the next test may get this domain: leave it nothing running
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, signal.SIGKILL)
+        assert gone, f'left running: {left}'
 
 
 def _check_rate(topic, times):
