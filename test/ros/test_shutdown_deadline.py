@@ -32,12 +32,11 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-@pytest.mark.ros
-def test_a_node_whose_shutdown_hangs_exits_at_the_deadline_with_its_stacks(ros_env, tmp_path):
-    log = tmp_path / 'stuck.log'
-    proc = processes.start([sys.executable, '-c', SCRIPT], log=log, env=ros_env)
+def stop_hanging(argv, ready, log, env):
+    """Start ``argv``, SIGTERM it once ``ready`` is in its log; assert status 1; return the log."""
+    proc = processes.start(argv, log=log, env=env)
     try:
-        assert processes.wait_for(lambda: 'spinning' in log.read_text()
+        assert processes.wait_for(lambda: ready in log.read_text()
                                   or proc.poll() is not None, 30), log.read_text()
         assert proc.poll() is None, log.read_text()
         proc.send_signal(signal.SIGTERM)
@@ -46,7 +45,13 @@ def test_a_node_whose_shutdown_hangs_exits_at_the_deadline_with_its_stacks(ros_e
         if proc.poll() is None:
             proc.kill()
             proc.wait()
-    out = log.read_text()
+    return log.read_text()
+
+
+@pytest.mark.ros
+def test_a_node_whose_shutdown_hangs_exits_at_the_deadline_with_its_stacks(ros_env, tmp_path):
+    out = stop_hanging([sys.executable, '-c', SCRIPT], 'spinning', tmp_path / 'stuck.log',
+                       ros_env)
     assert 'Timeout (0:00:01)!' in out and 'in on_shutdown' in out, out
 
 
@@ -63,18 +68,6 @@ RECORDER = textwrap.dedent("""
 
 @pytest.mark.ros
 def test_a_recorder_whose_stop_hangs_exits_at_the_deadline_with_its_stacks(ros_env, tmp_path):
-    log = tmp_path / 'recorder.log'
-    proc = processes.start([sys.executable, '-c', RECORDER, str(tmp_path / 'bag')], log=log,
-                           env=ros_env)
-    try:
-        assert processes.wait_for(lambda: 'Recording to' in log.read_text()
-                                  or proc.poll() is not None, 30), log.read_text()
-        assert proc.poll() is None, log.read_text()
-        proc.send_signal(signal.SIGTERM)
-        assert proc.wait(timeout=20) == 1, log.read_text()
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    out = log.read_text()
+    out = stop_hanging([sys.executable, '-c', RECORDER, str(tmp_path / 'bag')], 'Recording to',
+                       tmp_path / 'recorder.log', ros_env)
     assert 'Timeout (0:00:01)!' in out and 'in <lambda>' in out, out

@@ -111,6 +111,10 @@ class Recorder:
         self.subscriptions = {}
         self._warned = set()
 
+    def _before_clock(self):
+        """Return whether the recorder is on sim time and its clock has not started."""
+        return self.clock is not None and self.clock.now().nanoseconds == 0
+
     def _wanted(self, name):
         return self.selection.wanted(name)
 
@@ -151,7 +155,7 @@ class Recorder:
                 self.writer.add_topic(name, types[0], qos_profiles=offers,
                                       type_hash=type_hash, definition='')
             request = self.qos_overrides.get(name) or adapt_request_to_offers(offers)
-            if request.get('durability') == 'transient_local':
+            if request.get('durability') == 'transient_local' and self._before_clock():
                 self._held[name] = deque(maxlen=max(1, int(request.get('depth') or 1)))
             self.subscriptions[name] = self.node.create_subscription(
                 msg_class, name, partial(self._on_message, name), qos_from_dict(request),
@@ -180,9 +184,10 @@ class Recorder:
                                 'before it are not recorded (latched topics are, at the '
                                 'first /clock)')
                 return False
-            for name, held in self._held.items():
-                while held:
-                    self.writer.write(name, held.popleft(), log_time, log_time)
+            for name, held in self._held.items():   # once, at the first /clock
+                for data_held in held:
+                    self.writer.write(name, data_held, log_time, log_time)
+            self._held.clear()
             self.writer.write(topic, data, log_time, log_time)
             return True
         self.writer.write(topic, data, log_time, info.get('source_timestamp') or log_time)
