@@ -6,7 +6,7 @@ path does not depend on discovery or QoS. One fixed little-endian frame each way
 (:data:`FRAME`: a 4-byte kind, a sequence number, 12 float64 pressures in Pa, physical
 channel order):
 
-- ``SET `` carries 12 setpoints; ``GET `` asks for the measured pressures (values 0);
+- ``"SET "`` carries 12 setpoints; ``"GET "`` asks for the measured pressures (values 0);
 - the twin answers ``MEAS`` with the regulator outputs it simulates, or ``REFU`` when
   it refused the setpoints (values then 0).
 

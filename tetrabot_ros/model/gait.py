@@ -124,8 +124,8 @@ def duty_warp(duty: float) -> float:
     """
     Return the warp a of u = psi + a sin(psi) that spends ``duty`` of a period in stance.
 
-    Stance is the half |u| < pi/2 of the path; u = pi/2 at psi = duty pi, so
-    a = (pi/2 - duty pi) / sin(duty pi) (0 at duty 0.5; |a| < 1 keeps u monotonic).
+    Stance is the half ``|u| < pi/2`` of the path; u = pi/2 at psi = duty pi, so
+    a = (pi/2 - duty pi) / sin(duty pi) (0 at duty 0.5; ``|a| < 1`` keeps u monotonic).
     """
     return (0.5 * math.pi - duty * math.pi) / math.sin(duty * math.pi)
 

@@ -14,7 +14,7 @@ curves use, the two sides' crawl radii made unequal (:func:`~.gait.targets`):
   (the sine of the side slope, + when the floor falls to the right) and k_f the ferry
   gain of the direction (``heading_ferry``, ``heading_ferry_backward``);
 - while it lasts, e = wrap(psi - psi_ref) and d = k_h e (forward) or -k_h e (backward),
-  k_h the hold gain (``heading_hold_gain``, ``heading_hold_gain_backward``), |d| at
+  k_h the hold gain (``heading_hold_gain``, ``heading_hold_gain_backward``), ``|d|`` at
   most ``heading_max_steer``: the left limb's radius becomes (1 + d) rho and the
   right's (1 - d) rho (d > 0 steers right going forward); where that takes one above
   rho_max, both are lowered by the excess, so the difference 2 d rho stays.

@@ -116,8 +116,8 @@ def command_from_sigma(sigma_x: float, sigma_y: float, deadzone: float = 0.01,
     """
     Return the :class:`GaitCommand` for one joystick position.
 
-    |sigma_y| beyond the deadzone crawls (forward for sigma_y > 0) with rho3, rho4
-    from :func:`rho_from_sigma`; otherwise |sigma_x| beyond it turns in place
+    ``|sigma_y|`` beyond the deadzone crawls (forward for sigma_y > 0) with rho3, rho4
+    from :func:`rho_from_sigma`; otherwise ``|sigma_x|`` beyond it turns in place
     (left for sigma_x < 0) with rho = v - D_dz; otherwise stop. A non-finite sigma
     raises ValueError.
     """

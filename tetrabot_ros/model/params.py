@@ -391,7 +391,7 @@ def ros_arg_layers(argv: Sequence[str]) -> Layers:
     Return the parameter layers of ``argv`` in command-line order: [(source, sections)].
 
     ``--params-file F`` gives (F, its sections); ``-p [node:]name:=value`` gives
-    ('-p name:=value', [(node or '/**', {name: value})]). Only arguments after
+    ``('-p name:=value', [(node or '/**', {name: value})])``. Only arguments after
     ``--ros-args`` (up to ``--``) count. An unreadable or malformed params file
     raises ParamError naming the file.
     """
