@@ -59,6 +59,8 @@ setup(
         'console': ['aiohttp>=3.8'],
         # The MuJoCo twin (issue 11); the study on a Dask cluster (`--scheduler`).
         'sim': ['mujoco>=3.1', 'cma>=3.3', 'dask[distributed]>=2024.1'],
+        # The docs (`./run docs`: Sphinx with Markdown pages and the API from docstrings).
+        'docs': ['sphinx>=7', 'myst-parser>=2'],
         'test': [
             'pytest>=7',
             'hypothesis>=6.80',
