@@ -1,14 +1,16 @@
 """
-The README is executable: its commands run on the lab PC harness, against a graph.
+The docs are executable: their commands run on the lab PC harness, against a graph.
 
-Every ``ros2 ...``, ``tetrabot ...`` and node command line of its bash blocks runs in
+The docs are the README and the pages of docs/, in that order (test/doctext.py: the
+pages in toctree order, as the README's sections were before they moved there). Every
+``ros2 ...``, ``tetrabot ...`` and node command line of their bash blocks runs in
 the environment of test/labpc.py (a colcon install, the test's own domain). The node
 commands start first, as one graph (with a mock joystick), and must still run, and
-exit 0 on Ctrl-C, when the rest has run in the README's order: short commands exit 0
+exit 0 on Ctrl-C, when the rest has run in the docs' order: short commands exit 0
 within ``SHORT_S``; a recorder or a looping or paused replay exits 0 by itself or on
 Ctrl-C after ``TIMED_S``. Commands the harness cannot run (hardware, the user's own
 files, C++ packages) are listed in ``NOT_RUN`` with the reason; a listed one the
-README no longer has fails.
+docs no longer have fails.
 """
 
 import os
@@ -18,6 +20,7 @@ import shlex
 import signal
 import subprocess
 
+from doctext import docs_text
 import labpc
 import pytest
 from tetrabot_ros.tools.graph import processes
@@ -25,15 +28,14 @@ from tetrabot_ros.tools.graph import processes
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
 ROOT = Path(__file__).resolve().parents[1]
-README = ROOT / 'README.md'
 SHORT_S = 60.0      # a guard for a command that hangs, not a performance limit
 UP_S = 30.0         # nodes: up (their first INFO line) within this
 TIMED_S = 3.0       # how long a recorder or a looping replay runs before its Ctrl-C
 FIRST_WORDS = ('ros2', 'tetrabot')
-#: Not a README command: the joystick of the test's graph.
+#: Not a command of the docs: the joystick of the test's graph.
 JOYSTICK = 'daq_joystick --ros-args --params-file config/daq_joystick.yaml -p source:=mock'
 
-#: README commands the harness does not run (start of the command line: reason).
+#: Commands of the docs the harness does not run (start of the command line: reason).
 NOT_RUN = {
     'ros2 launch tetrabot_ros teleop.launch.py namespace:=robot1 backend:=mock depth:=false':
         'joy:=true (the default) starts joy_node, the joy package is C++ (not in the '
@@ -51,6 +53,14 @@ NOT_RUN = {
         'needs NI-DAQmx and the PCI-6221',
     'tetrabot commission --backend nidaqmx': 'needs NI-DAQmx, the PCI-6704 and the monitor '
         'inputs; test/tools/test_commission_cli.py runs it on the mock',
+    'ros2 run tetrabot_ros tetrabot commission --backend can': 'needs a CAN interface can0 '
+        'and the regulator board; test/tools/test_commission.py runs it on the virtual bus',
+    'ros2 run tetrabot_ros twin --ros-args -p fault:=swapped_tubes': 'a second, faulty twin '
+        "beside the graph's; test/ros/test_commission_twin.py runs it with the next line",
+    'tetrabot commission --backend sim --motion': 'needs the faulty twin of the line before; '
+        'test/ros/test_commission_twin.py runs the pair',
+    'tetrabot commission --no-graph-check -p mock.fault:=': 'names the injected fault and '
+        'so exits 1 by design; test/tools/test_commission.py runs each fault',
     'tetrabot calibrate --camera 0': 'needs a stereo camera and a checkerboard',
     'tetrabot calibrate --images views/': "needs the user's checkerboard views",
     'stereo_camera --ros-args --params-file config/stereo.yaml -p left_calibration:=$HOME':
@@ -117,10 +127,10 @@ def test_extraction_finds_the_commands_of_a_block():
         'ros2 param set /g top_limb 4', 'pressure_driver --ros-args -p backend:=mock']
 
 
-def test_every_not_run_entry_is_still_in_the_readme():
-    commands = readme_commands(README.read_text(), _executables())
+def test_every_not_run_entry_is_still_in_the_docs():
+    commands = readme_commands(docs_text(), _executables())
     stale = [key for key in NOT_RUN if not any(c.startswith(key) for c in commands)]
-    assert not stale, f'NOT_RUN lists commands the README no longer has: {stale}'
+    assert not stale, f'NOT_RUN lists commands the docs no longer have: {stale}'
 
 
 @pytest.fixture
@@ -157,14 +167,14 @@ def _stop(command, proc, log, failures, may_end=False):
         failures.append(f'{command}: Ctrl-C gave {code}:\n{text}')
 
 
-def test_every_readme_command_runs(lab, tmp_path):
-    commands = [c for c in readme_commands(README.read_text(), _executables())
+def test_every_command_of_the_docs_runs(lab, tmp_path):
+    commands = [c for c in readme_commands(docs_text(), _executables())
                 if not _not_run(c)]
     assert len(commands) >= 5, commands
     env = dict(lab, HOME=str(tmp_path))    # nothing of ours in the user's home
     cwd = tmp_path / 'work'
     cwd.mkdir()
-    (cwd / 'config').symlink_to(ROOT / 'config')   # the README's relative config/ paths
+    (cwd / 'config').symlink_to(ROOT / 'config')   # the docs' relative config/ paths
     failures = []
     with processes.Children(timeout=10) as children:
         def start(i, command):
@@ -172,7 +182,7 @@ def test_every_readme_command_runs(lab, tmp_path):
             argv = ['bash', '-c', f'cd {shlex.quote(str(cwd))} && exec {command}']
             return children.start(command, argv, log=log, env=env), log
 
-        # The graph first: every node command of the README, up before the rest runs.
+        # The graph first: every node command of the docs, up before the rest runs.
         nodes = [(c, *start(i, c)) for i, c in enumerate(commands)
                  if kind(shlex.split(c)) == 'node']
         # A joystick for the graph, so the recorder and the replays have joy messages.
@@ -184,7 +194,7 @@ def test_every_readme_command_runs(lab, tmp_path):
             how = kind(shlex.split(command))
             if how == 'timed':
                 out = re.search(r'(?:-o|--output) (\S+)', command)
-                if out and (cwd / out.group(1)).exists():   # the README reuses run1
+                if out and (cwd / out.group(1)).exists():   # the docs reuse run1
                     command = command.replace(out.group(0), f'{out.group(0)}.{i}')
                 proc, log = start(i, command)
                 processes.wait_for(lambda: proc.poll() is not None, TIMED_S)
@@ -206,5 +216,5 @@ def test_every_readme_command_runs(lab, tmp_path):
 
 
 if __name__ == '__main__':  # print what the test runs
-    for c in readme_commands(README.read_text(), _executables()):
+    for c in readme_commands(docs_text(), _executables()):
         print('not run' if _not_run(c) else kind(shlex.split(c)), c)

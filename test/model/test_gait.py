@@ -97,9 +97,9 @@ def test_cog_shift_above_threshold_leans_body_toward_travel():
 
 def test_default_step_bound_admits_the_fastest_steady_gait():
     # a muscle's length swings with amplitude r phi; at 2 pi / tau per tick its pressure
-    # moves at most gain r phi 2 pi / tau per tick: 0.072 bar at rho_max (README) on the
+    # moves at most gain r phi 2 pi / tau per tick: 0.072 bar at rho_max (docs/model.md) on the
     # paper's map; the common-mode shift (the default) moves up to sqrt(3) times faster,
-    # 0.126 bar, above max_step_bar (test_pressure_map.py, README)
+    # 0.126 bar, above max_step_bar (test_pressure_map.py, docs/model.md)
     phi = k.phi_from_radius(P.rho_max, P.limb_length)
     bound = (P.pressure_gain_bar_per_m * P.muscle_radius * phi * 2.0 * math.pi /
              P.gait_period_ticks)

@@ -1,4 +1,4 @@
-"""Joystick map, eqs (13)-(15) as corrected (README, "Where we differ from the paper")."""
+"""Joystick map, eqs (13)-(15) as corrected (docs/model.md, "Where we differ from the paper")."""
 
 import math
 

@@ -133,7 +133,7 @@ def test_shifted_pressures_move_up_to_sqrt3_times_faster():
 
     The lowest muscle is held at p_min while theta turns, so the others move by the
     difference of two cosines 120 degrees apart; at rho_max and tau 100 that is 0.126
-    bar per tick, above max_step_bar 0.1 (README, "Where we differ from the paper").
+    bar per tick, above max_step_bar 0.1 (docs/model.md, "Where we differ from the paper").
     """
     phi = k.phi_from_radius(P.rho_max, P.limb_length)
     bound = (math.sqrt(3.0) * P.pressure_gain_bar_per_m * P.muscle_radius * phi * 2.0 *

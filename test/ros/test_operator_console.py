@@ -341,7 +341,7 @@ def test_the_console_drives_the_mock_graph(graph, browsers):
     assert probe.until(lambda: probe.mode() == 'forward'), console_node.output()
     wait(page, lambda b: text(b, 'mode') == 'forward')
     wait(page, lambda b: commanded() != still)
-    if DOCS.is_dir():           # the README's picture
+    if DOCS.is_dir():           # the picture of the README and the console's page
         assert js(page, 'window.scrollY') == 0
         page.save_screenshot(str(DOCS / 'console.png'))
     # releasing stops it

@@ -1,7 +1,9 @@
 """
-One parameter table per node: the README agrees with it, and the running nodes declare it.
+One parameter table per node: its page agrees with it, and the running nodes declare it.
 
-The README half needs no rclpy (it also runs on the compat interpreter); the other half
+Each node's page in docs/ (test/doctext.py: docs/nodes/NODE.md, the model's docs/model.md)
+has the table under ``<!-- parameters: NODE ... -->``, and no other page or the README
+has one. The docs half needs no rclpy (it also runs on the compat interpreter); the other half
 starts every node executable with its real params files and reads its parameters back
 over DDS (list_parameters, describe_parameters), as ``ros2 param describe`` does.
 """
@@ -11,7 +13,8 @@ import subprocess
 import sys
 import time
 
-from conftest import CONFIG, ROOT
+from conftest import CONFIG
+from doctext import docs_text, node_page, ROOT
 import pytest
 from tetrabot_ros.model.params import load_params, ModelParams
 from tetrabot_ros.ros import parameters
@@ -19,7 +22,6 @@ from tetrabot_ros.ros.parameters import markdown, MODEL_NODES, NODES, Param, tab
 from tetrabot_ros.tools import graph
 import yaml
 
-README = ROOT / 'README.md'
 MARKER = re.compile(r'<!-- parameters: (\w+) .*-->\n')
 
 
@@ -38,31 +40,36 @@ def readme_tables(text):
 
 
 def spec_rows(node):
-    """Return the cells of ``node``'s rows as the README must have them."""
+    """Return the cells of ``node``'s rows as its page must have them."""
     return [tuple(c.strip() for c in line.strip('|').split('|'))
             for line in markdown(node).splitlines()[2:]]
 
 
 @pytest.mark.parametrize('node', NODES)
-def test_the_readme_table_of_each_node_is_its_parameter_table(node):
-    tables = readme_tables(README.read_text())
+def test_the_page_table_of_each_node_is_its_parameter_table(node):
+    page = node_page(node)
+    where = page.relative_to(ROOT)
+    tables = readme_tables(page.read_text())
     assert len(tables.get(node, ())) == 1, (
-        f'README.md needs exactly one table under "<!-- parameters: {node} ... -->"; print it '
+        f'{where} needs exactly one table under "<!-- parameters: {node} ... -->"; print it '
         f'with: python -m tetrabot_ros.ros.parameters --markdown {node}')
-    readme = {r[0]: r for r in tables[node][0]}
+    assert len(readme_tables(docs_text())[node]) == 1, (
+        f'the {node} table belongs on {where} alone (README and docs/ have another)')
+    documented = {r[0]: r for r in tables[node][0]}
     spec = {r[0]: r for r in spec_rows(node)}
-    problems = [f'{name}: in the README, not declared' for name in readme if name not in spec]
-    problems += [f'{name}: declared, missing from the README' for name in spec
-                 if name not in readme]
-    problems += [f'{name}: README {readme[name]} != table {spec[name]}'
-                 for name in spec if name in readme and readme[name] != spec[name]]
-    assert not problems, (f'README.md and the {node} table disagree (regenerate with python -m '
+    problems = [f'{name}: in {where}, not declared' for name in documented
+                if name not in spec]
+    problems += [f'{name}: declared, missing from {where}' for name in spec
+                 if name not in documented]
+    problems += [f'{name}: page {documented[name]} != table {spec[name]}'
+                 for name in spec if name in documented and documented[name] != spec[name]]
+    assert not problems, (f'{where} and the {node} table disagree (regenerate with python -m '
                           f'tetrabot_ros.ros.parameters --markdown {node}):\n  '
                           + '\n  '.join(problems))
 
 
-def test_the_readme_check_sees_a_changed_default():
-    text = README.read_text()
+def test_the_page_check_sees_a_changed_default():
+    text = node_page('pressure_driver').read_text()
     rows = readme_tables(text)['pressure_driver'][0]
     assert ('`max_pressure_bar`', 'float', '3.0', '0.0 .. 9.0', 'bar', 'yes') == rows[6][:6]
     changed = text.replace('| `max_pressure_bar` | float | 3.0 |',

@@ -683,7 +683,7 @@ def test_imu_orientation_with_hysteresis_and_self_correction(
 
 
 def test_gait_command_layout_is_the_documented_one(start_node, ros_node, tmp_path, ns):
-    """The mapper's gait/command: the named values and stamps the README documents."""
+    """The mapper's gait/command: the named values and stamps its page documents."""
     start_mapper(start_node, tmp_path, ns)
     probe = Probe(ros_node, ns)
     raw = []

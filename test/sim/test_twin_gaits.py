@@ -3,7 +3,7 @@ Each gait moves the robot the way it is named, measured in the twin (issue 11, 1
 
 Runs are short (a settle second, then a few gait periods); the turn rates are taken
 over whole periods after the first two, so the start phase does not count. The gaits
-run on the default pressure map, ``common_mode`` (README, "Digital twin"; the paper's
+run on the default pressure map, ``common_mode`` (docs/twin.md; the paper's
 ``linear`` map is compared in benchmarks/bench_pressure_map.py).
 """
 
@@ -58,7 +58,7 @@ def test_forward_moves_plus_x(tau):
         'measured: at tau = 100 (1 Hz) backward drifts +X (+104 mm in 5 s; +30 mm on the '
         'linear map, whose clipping weakens every stroke); a 10 ms regulator makes it '
         'worse (+139 mm), so not the ITV3050 lag but the limb dynamics at 1 Hz; at tau = '
-        '400 it goes -X. README, "Digital twin"'))),
+        '400 it goes -X. docs/twin.md'))),
     400])
 def test_backward_moves_minus_x(tau):
     _, s = run('backward', 0.08, 0.08, tau)
@@ -83,7 +83,7 @@ def test_turns_spin_the_named_way_in_place_and_mirror(tau):
         '5 s) but the heading turns right (-0.035 rad; +0.187 rad on the linear map, whose '
         'clipping cut the larger stroke most; -0.259 rad with a 10 ms regulator); the '
         'fast strokes move the robot by their dynamics, as backward; at tau = 400 it '
-        'curves left. README, "Digital twin"'))),
+        'curves left. docs/twin.md'))),
     400])
 def test_turning_while_moving_curves_to_the_commanded_side_mirrored(tau):
     _, left = run('forward', 0.04, 0.10, tau)       # smaller left stride: curve left

@@ -93,7 +93,7 @@ def test_the_kept_front_limb_points_back_at_the_ledge():
     auto_orientation keeps front limb 2; falling forward off the ledge turns it back.
 
     So forward in that orientation heads into the ledge wall (limb 2's tip lands 2 cm
-    from it) and is blocked; its motion is reported (README), not asserted. The
+    from it) and is blocked; its motion is reported (docs/twin.md), not asserted. The
     operator sets ``front_limb`` (the test above).
     """
     r = topple()
@@ -115,7 +115,7 @@ def test_self_correction_turns_away_from_the_topple_until_its_timeout():
     '(turn_right, rho 0.08 m, 15 s) spins the robot -1.9 rad about up and never rolls it: '
     'upright -0.34 -> -0.34 (best -0.21); the turn gait moves the limbs on the floor in '
     'the plane of the floor, nothing lifts the centre of mass over the support edge. '
-    'README, "Digital twin"'))
+    'docs/twin.md'))
 def test_self_correction_rights_the_robot():
     c = correction()
     assert c.righted and c.upright_after > math.cos(CONFIG.self_correct_tolerance), c.numbers()

@@ -1,10 +1,10 @@
 """
-Fault injection on the running teleop graph (README, "Fault injection").
+Fault injection on the running teleop graph (docs/faults.md).
 
 CI cost about 90 s on 2 cores: one graph (real processes over DDS, mock backend)
 serves every case; each case injects one fault, is judged on the mock's write record
 and repairs the graph. One repeat per case: ``benchmarks/bench_faults.py`` repeats
-them for the README's figures (median and maximum).
+them for docs/faults.md's figures (median and maximum).
 """
 
 import os
