@@ -36,6 +36,8 @@ class Service:
 
     REMAP_NEXT: Final = 'remap_next'
     SELF_CORRECT: Final = 'self_correct'
+    #: tumble so that the limb in this role comes up (core/tumble.py)
+    TUMBLE: Final = {'front': 'tumble_front', 'left': 'tumble_left', 'right': 'tumble_right'}
 
 
 #: Modes in the order their index travels on ``gait/command`` and ``gait/state``.

@@ -125,7 +125,8 @@ def test_the_imu_asks_for_a_remap_only_with_auto_orientation():
 
 
 def test_self_correction_turns_without_imu_and_a_moving_command_cancels_it():
-    g, notices = generator(self_correct_direction='left', self_correct_duration=2.0)
+    g, notices = generator(self_correct_method='turn', self_correct_direction='left',
+                           self_correct_duration=2.0)
     assert g.self_correct(0.0) == (True, 'self-correction: turn_left for 2 s (no IMU)')
     assert g.selector.select(0.5)[1] == 'self_correct'
     assert state(g.step(0.5))['self_correcting'] == 1.0

@@ -352,6 +352,10 @@ def test_the_console_drives_the_mock_graph(graph, browsers):
     assert probe.until(lambda: probe.orientation and probe.orientation['top_limb'] == 4)
     index = str(probe.orientation['index'])
     wait(page, lambda b: text(b, 'orientation') == index and text(b, 'top-limb') == '4')
+    # self-correct: on the mock (no IMU to tumble by) the timed turn; the stick cancels it
+    page.find_element('id', 'self-correct').click()
+    wait(page, lambda b: text(b, 'notice') == 'self correct: self-correction: turn_right '
+         'for 3 s (no IMU)')
     # hiding the page (losing focus) stops the stream: drive, then blur
     ActionChains(page).move_to_element(pad).click_and_hold().move_by_offset(0, -80).perform()
     assert probe.until(lambda: probe.mode() == 'forward')

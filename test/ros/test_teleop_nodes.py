@@ -617,7 +617,8 @@ def test_imu_orientation_with_hysteresis_and_self_correction(
         start_node, ros_node, tmp_path, ns):
     """Self-correction follows the IMU; auto_orientation remaps after a lasting topple only."""
     generator = start_generator(start_node, tmp_path, ns, generator={
-        'cmd_vel_stamped': False, 'imu_hold': 0.3, 'self_correct_timeout': 20.0})
+        'cmd_vel_stamped': False, 'imu_hold': 0.3, 'self_correct_timeout': 20.0,
+        'self_correct_method': 'turn'})   # the paper's turn (the tumble: test_twin_graph)
     probe = Probe(ros_node, ns, twist=Twist)
     wait_for_generator(probe)
     orients = k.orientations()

@@ -213,3 +213,67 @@ def test_on_a_side_slope_the_imu_gyro_steers_the_heading_hold_over_dds(
     assert yaw < -0.05                                   # aimed uphill, to the right
     # forward (the study judges the named way; a loaded machine delays this loop more)
     assert dx > 0.02 and abs(dy) < dx / 2, (dx, dy)
+
+
+def test_the_tumble_services_tip_the_twin_and_self_correction_rights_it(
+        start_node, ros_node, tmp_path):
+    """
+    Over DDS: tumble_front brings limb 2 up, self_correct brings limb 1 back.
+
+    The gait generator reads the twin's IMU; each ends with an OK on /diagnostics, the
+    remap on ``orientation`` and the generator's top_limb parameter set to match.
+    """
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from std_srvs.srv import Trigger
+    from tetrabot_ros.interfaces import parse_orientation
+
+    procs = [start(start_node, tmp_path, 'twin'),
+             start(start_node, tmp_path, 'pressure_driver', backend='sim'),
+             start(start_node, tmp_path, 'gait_generator')]
+    logs = lambda: '\n'.join(p.output() for p in procs)  # noqa: E731
+    ended, orientation = [], []
+    reliable = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    ros_node.create_subscription(
+        DiagnosticArray, '/diagnostics',
+        lambda m: ended.extend(s for s in m.status if s.name.startswith('gait_generator')),
+        reliable)
+    ros_node.create_subscription(String, 'orientation',
+                                 lambda m: orientation.append(parse_orientation(m.data)),
+                                 latched)
+    clients = {name: ros_node.create_client(Trigger, name)
+               for name in ('tumble_front', 'self_correct')}
+
+    def call(name):
+        client = clients[name]
+        assert client.wait_for_service(timeout_sec=60), logs()
+        future = client.call_async(Trigger.Request())
+        assert ros_node.spin_until(future.done, timeout=30), logs()
+        return future.result()
+
+    def until_ended(count):
+        # a tumble is a few simulated seconds; the twin may run slower than real time
+        assert ros_node.spin_until(lambda: len(ended) >= count, timeout=120), logs()
+        return ended[count - 1]
+
+    assert ros_node.spin_until(lambda: orientation, timeout=60), logs()
+    # the IMU must be fresh before a tumble can start: retry until the generator has it
+    deadline = time.monotonic() + 60
+    while (response := call('tumble_front')).success is False and time.monotonic() < deadline:
+        assert 'no fresh IMU' in response.message, response.message
+        ros_node.spin_until(lambda: False, timeout=0.5)
+    assert response.success and response.message.startswith('tumble: limb 2 up'), response
+    status = until_ended(1)
+    assert status.level == DiagnosticStatus.OK, (status.message, logs())
+    assert status.name == 'gait_generator: tumble' and status.message.startswith('done: limb 2')
+    assert ros_node.spin_until(lambda: orientation[-1].top_limb == 2, timeout=10), orientation
+    response = call('self_correct')
+    assert response.success and response.message.startswith('tumble: limb 1 up'), response
+    status = until_ended(2)
+    assert status.level == DiagnosticStatus.OK and status.message.startswith('done: limb 1'), (
+        status.message, logs())
+    assert ros_node.spin_until(lambda: orientation[-1].top_limb == 1, timeout=10), orientation
+    assert all(p.proc.poll() is None for p in procs), logs()

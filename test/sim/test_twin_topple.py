@@ -6,6 +6,7 @@ node's table) into the twin on config/scenes/ledge.yaml; each is run once and ca
 across the tests (a few seconds of wall time each).
 """
 
+from dataclasses import replace
 from functools import lru_cache
 import json
 import math
@@ -44,11 +45,11 @@ def topple(toward=None):
 
 
 @lru_cache(maxsize=None)
-def correction():
-    """Return the self-correction story."""
+def correction(method='tumble'):
+    """Return the self-correction story by ``method`` (the default, or the paper's turn)."""
     twin = _twin()
     try:
-        return run_self_correction(twin, CONFIG)
+        return run_self_correction(twin, replace(CONFIG, self_correct_method=method))
     finally:
         twin.close()
 
@@ -102,7 +103,7 @@ def test_the_kept_front_limb_points_back_at_the_ledge():
 
 def test_self_correction_turns_away_from_the_topple_until_its_timeout():
     """What the twin does: Sec. V-F's turn spins the toppled robot, it stays on its side."""
-    c = correction()
+    c = correction('turn')
     assert c.fell and c.upright_before < 0.0, c.numbers()
     assert c.turn in ('turn_left', 'turn_right') and c.result == 'timed out', c.numbers()
     assert c.seconds == pytest.approx(CONFIG.self_correct_timeout, abs=0.05), c.numbers()
@@ -110,15 +111,31 @@ def test_self_correction_turns_away_from_the_topple_until_its_timeout():
     assert c.upright_after < 0.0, c.numbers()     # ... without rolling back onto limb 1
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    'measured: from the toppled pose (limb 1 at 110 deg from up) the Sec. V-F turn '
-    '(turn_right, rho 0.08 m, 15 s) spins the robot -1.9 rad about up and never rolls it: '
-    'upright -0.34 -> -0.34 (best -0.21); the turn gait moves the limbs on the floor in '
-    'the plane of the floor, nothing lifts the centre of mass over the support edge. '
-    'docs/twin.md'))
-def test_self_correction_rights_the_robot():
+def test_the_paper_turn_does_not_right_the_robot():
+    """
+    The paper's turn spins the toppled robot about up and never rolls it.
+
+    Measured: from the toppled pose (limb 1 at 110 deg from up) Sec. V-F's turn
+    (turn_right, rho 0.08 m, 15 s): the turn gait moves the limbs in the plane of the
+    floor, nothing lifts the centre of mass over a support edge (docs/twin.md). The
+    default self-correction tumbles instead (below).
+    """
+    c = correction('turn')
+    assert not c.righted and max(c.upright_before, c.upright_after) < 0.0, c.numbers()
+
+
+def test_self_correction_rights_the_robot_by_tumbling_round_the_ledge_wall():
+    """
+    The default method tumbles limb 1 up, within 15 deg.
+
+    Measured: the direct tumble
+    (limb 3 up -> limb 1 up) leans limb 1 on the ledge wall (54 deg from up), so it goes
+    round: limb 2 up, then limb 1 (3 attempts, 17.3 s; docs/tumble.md).
+    """
     c = correction()
-    assert c.righted and c.upright_after > math.cos(CONFIG.self_correct_tolerance), c.numbers()
+    assert c.fell and c.upright_before < 0.0 and c.turn == 'tumble', c.numbers()
+    assert c.righted and c.upright_after > math.cos(math.radians(15.0)), c.numbers()
+    assert c.result.endswith('after 3 attempt(s)'), c.numbers()
 
 
 def test_tetrabot_twin_runs_the_topple_story(capsys):

@@ -12,9 +12,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 import math
-from typing import Iterable, Optional, TYPE_CHECKING
+from typing import Iterable, Optional, Protocol, TYPE_CHECKING
 
-from .self_correction import SelfCorrection
 from ..interfaces import COMMAND_NAMES, MODES
 from ..model.gait import GaitCommand, Mode
 from ..model.joystick import command_from_sigma
@@ -79,6 +78,9 @@ class TeleopCommand:
         index = got['mode']
         if index != int(index) or not 0 <= index < len(MODES):
             raise MalformedInput(f'mode must be an index 0..{len(MODES) - 1}, got {index}')
+        if MODES[int(index)] is Mode.TUMBLE:
+            raise MalformedInput('mode tumble is not a teleop command: the gait generator '
+                                 'tumbles on its tumble_* services, closed on the IMU')
         try:
             gait = GaitCommand(MODES[int(index)], got['rho_left'], got['rho_right'])
         except ValueError as err:
@@ -101,20 +103,35 @@ def command_from_sigmas(sigma_x: float, sigma_y: float, params: ModelParams) -> 
     return TeleopCommand(gait, float(sigma_x), float(sigma_y))
 
 
+class Manoeuvre(Protocol):
+    """What the selector follows before any command: a self-correction turn or a tumble."""
+
+    active: bool
+    result: str
+
+    def cancel(self, why: str = 'cancelled') -> None:
+        """Stop it."""
+
+    def update(self, t: float,
+               up: Optional[npt.NDArray[np.float64]] = None) -> Optional[GaitCommand]:
+        """Return the gait's command at ``t``, or None once it has ended."""
+
+
 class CommandSelector:
     """
-    Pick the gait's command: self-correction, else the newest fresh command, else stop.
+    Pick the gait's command: a manoeuvre, else the newest fresh command, else stop.
 
     Commands come from named sources (``'joy'``, ``'cmd_vel'``); the newest one wins
     while it is younger than ``command_timeout``. An e-stop command latches: until
     its source sends a command without the flag, every other source is refused.
-    A moving command (not stop) or an e-stop cancels a self-correction.
+    A moving command (not stop) or an e-stop cancels the manoeuvre under way (a
+    self-correction turn or a tumble, :class:`Manoeuvre`).
     """
 
     def __init__(self, command_timeout: float = 0.5) -> None:
         """Start with no command (stop)."""
         self.command_timeout = command_timeout
-        self.correction: Optional[SelfCorrection] = None
+        self.correction: Optional[Manoeuvre] = None
         self.estop_source: Optional[str] = None
         self._latest: Optional[tuple[TeleopCommand, str, float]] = None
 

@@ -19,11 +19,12 @@ from typing import Any, Callable, Mapping, NamedTuple, Optional, Sequence, TYPE_
 import numpy as np
 import numpy.typing as npt
 
-from .commands import command_from_sigmas, CommandSelector, TeleopCommand
+from .commands import command_from_sigmas, CommandSelector, Manoeuvre, TeleopCommand
 from .imu import UpTracker
 from .mapper import sigma_from_twist
 from .orientation import next_orientation, orientation_keeping_front, up_in_gait_frame
 from .self_correction import SelfCorrection
+from .tumble import Tumble
 from ..interfaces import MODES, orientation_json, STATE_NAMES
 from ..model.gait import Gait, GaitOutput, Mode
 from ..model.heading import HeadingHold
@@ -58,6 +59,10 @@ class GeneratorConfig:
     self_correct_timeout: float
     self_correct_tolerance: float
     self_correct_direction: str
+    self_correct_method: str
+    self_correct_top_limb: int
+    self_correct_attempts: int
+    tumble_timeout: float
     cmd_vel_stamped: bool
     cmd_vel_max_linear: float
     cmd_vel_max_angular: float
@@ -74,8 +79,15 @@ class GeneratorConfig:
         if self.self_correct_direction not in ('left', 'right'):
             return ('self_correct_direction must be left or right, got '
                     f'{self.self_correct_direction!r}')
+        if self.self_correct_method not in SELF_CORRECT_METHODS:
+            return (f'self_correct_method must be one of {", ".join(SELF_CORRECT_METHODS)}, '
+                    f'got {self.self_correct_method!r}')
         return ''
 
+
+#: How ``self_correct`` rights the robot: a tumble onto the chosen top limb
+#: (core/tumble.py), or the paper's turn in place (Sec. V-F, core/self_correction.py).
+SELF_CORRECT_METHODS = ('tumble', 'turn')
 
 #: The generator's parameter names (the fields of :class:`GeneratorConfig`).
 GENERATOR_FIELDS = tuple(f.name for f in fields(GeneratorConfig))
@@ -169,6 +181,10 @@ class Generator:
         self.tracker = UpTracker()
         self.hold = HeadingHold(model)
         self.correction = SelfCorrection(0.0, 0.0, 0.0, 0.1)
+        self.tumbler = Tumble(self.gait, remap=self.request)
+        #: (what, result, ok) of each ended self-correction or tumble, for the driver to
+        #: report (the node: /diagnostics) and clear
+        self.outcomes: list[tuple[str, str, bool]] = []
         self.published: Optional[Orientation] = None
         self.t_last_step: Optional[float] = None
         self._stamps: dict[str, float] = {}
@@ -216,6 +232,8 @@ class Generator:
         c.tolerance = cfg.self_correct_tolerance
         c.default_turn = Mode.TURN_LEFT if cfg.self_correct_direction == 'left' else \
             Mode.TURN_RIGHT
+        self.tumbler.timeout = cfg.tumble_timeout
+        self.tumbler.tolerance = cfg.self_correct_tolerance
 
     # --- remaps -------------------------------------------------------------------------
     def request(self, orientation: Orientation) -> bool:
@@ -243,11 +261,10 @@ class Generator:
               stamp: float = 0.0) -> Offer:
         """Take ``command`` from ``source`` at ``t`` (header ``stamp`` [s], 0 if none)."""
         previous = self.selector.fresh(t)
-        correcting = self.correction.active
+        manoeuvre = self.manoeuvre
         if not self.selector.offer(command, source, t):
             return Offer.REFUSED
-        if correcting and not self.correction.active:
-            self.info(f'self-correction ended: {self.correction.result}')
+        self._ended(manoeuvre)
         self._stamps[source] = stamp
         if previous is not None and previous[0].gait == command.gait:
             return Offer.ACCEPTED
@@ -284,7 +301,7 @@ class Generator:
         if gyro is not None and self.hold.enabled:
             self.hold.update(gyro, self.tracker.fresh_up(t, self.config.imu_timeout),
                              stamp or t)
-        if not self.config.auto_orientation or self.correction.active:
+        if not self.config.auto_orientation or self.manoeuvre is not None:
             return None
         top = self.tracker.switch_to(self.requested.top_limb, t)
         if top is None:
@@ -297,13 +314,60 @@ class Generator:
         up = self.tracker.fresh_up(t, self.config.imu_timeout)
         return up_in_gait_frame(self.gait.orientation, up)
 
+    @property
+    def manoeuvre(self) -> Optional[Manoeuvre]:
+        """Return the self-correction turn or the tumble under way, or None."""
+        found = self.selector.correction
+        return found if found is not None and found.active else None
+
+    def _ended(self, manoeuvre: Optional[Manoeuvre]) -> None:
+        """Say how ``manoeuvre`` (under way before) ended, if it has; remap after a tumble."""
+        if manoeuvre is None or manoeuvre.active:
+            return
+        what = 'tumble' if manoeuvre is self.tumbler else 'self-correction'
+        self.info(f'{what} ended: {manoeuvre.result}')
+        self.outcomes.append((what, manoeuvre.result, not manoeuvre.result.startswith(
+            ('failed', 'timed out', 'cancelled', 'replaced'))))
+        if manoeuvre is self.tumbler and self.tumbler.landed is not None:
+            self.request(self.tumbler.landed)
+
     def self_correct(self, t: float) -> tuple[bool, str]:
-        """Start a self-correction at ``t``; return (success, message)."""
+        """
+        Start a self-correction at ``t``; return (success, message).
+
+        ``self_correct_method`` tumble: tumble onto ``self_correct_top_limb``, up to
+        ``self_correct_attempts`` tries (without a fresh IMU, which it needs, the timed
+        turn instead); turn: the paper's turn in place (Sec. V-F).
+        """
+        cfg = self.config
+        if cfg.self_correct_method == 'tumble' and \
+                self.tracker.fresh_up(t, cfg.imu_timeout) is not None:
+            started, message = self.tumble(t, cfg.self_correct_top_limb,
+                                           cfg.self_correct_attempts)
+            return started or 'already on top' in message, message
+        # the turn (the method, or a tumble's fallback without an IMU: a timed turn)
         started, message = self.correction.start(t, self.up(t))
         if started:
             self.selector.correction = self.correction
         self.info(message)
         return started or message == 'already upright', message
+
+    def tumble(self, t: float, target: int, attempts: int = 1) -> tuple[bool, str]:
+        """Start a tumble at ``t`` that brings physical limb ``target`` up; (started, message)."""
+        self.correction.cancel('replaced by a tumble')
+        self.tumbler.cancel('replaced by another tumble')
+        self.tumbler.attempts = attempts
+        started, message = self.tumbler.start(
+            t, self.tracker.fresh_up(t, self.config.imu_timeout), target)
+        self.selector.correction = self.tumbler if started else None
+        self.info(message)
+        return started, message
+
+    def tumble_role(self, t: float, role: str) -> tuple[bool, str]:
+        """Start a tumble that brings the limb playing ``role`` (front, left, right) up."""
+        if role not in ROLES[1:]:
+            raise ValueError(f'role must be one of {", ".join(ROLES[1:])}, got {role!r}')
+        return self.tumble(t, self.gait.orientation.limb_of_role[ROLES.index(role)])
 
     # --- output -------------------------------------------------------------------------
     def orientation_message(self) -> str:
@@ -325,14 +389,13 @@ class Generator:
         values are written in (the node's message storage), else new ones.
         """
         pressures, limbs, state = (None, None, None) if into is None else into
-        was_correcting = self.correction.active
+        manoeuvre = self.manoeuvre
         up = self.up(t)
         command, source = self.selector.select(t, up)
-        if was_correcting and not self.correction.active:
-            self.info(f'self-correction ended: {self.correction.result}')
+        self._ended(manoeuvre)
         out = self.gait.step(t, self.hold.apply(command.gait, up))
         self.t_last_step = t
-        state = state_values(out, self.gait, self.requested, self.correction.active,
+        state = state_values(out, self.gait, self.requested, self.manoeuvre is not None,
                              self.selector.estop_source is not None,
                              self._stamps.get(source, 0.0), state)
         orientation = None if self.gait.orientation is self.published else \

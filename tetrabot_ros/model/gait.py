@@ -17,6 +17,10 @@ the pre-pressure), switches there and grows again; a remap to another orientatio
 does the same for all roles. So commanded pressures stay continuous; a final limit
 of ``max_step_bar`` per tick per muscle guarantees it and counts any intervention.
 
+The tumble (``Mode.TUMBLE``, :func:`tumble_targets`) is a static pose of the roles that
+tips the robot over the edge of the left and right limbs; it runs closed on the IMU in
+tetrabot_ros.core.tumble, never from the teleop command.
+
 Profiles (``gait_profile``): ``paper`` is the above, eq (12) with one tau. ``shaped``
 keeps the modes, radii and transitions and opens the gait's design space
 (:func:`shaped_path`, :func:`shaped_targets`): a period per mode, the phase a role
@@ -61,6 +65,7 @@ class Mode(enum.Enum):
     BACKWARD = 'backward'
     TURN_LEFT = 'turn_left'
     TURN_RIGHT = 'turn_right'
+    TUMBLE = 'tumble'
 
 
 @dataclass(frozen=True)
@@ -207,13 +212,38 @@ def _steer(difference: float, forward: bool, p: ModelParams) -> Target:
                   p.shaped_tau_turn_ticks * p.tick))
 
 
+def tumble_targets(params: ModelParams) -> Tuple[Target, Target, Target, Target]:
+    """
+    Return the roles' targets of the tumble: the front limb comes up, over the rear edge.
+
+    The front limb bends its tip into the floor (x = +rho in its frame, lifting its side)
+    and the two limbs of the rear edge bend their tips toward it (y = -rho left, +rho
+    right, the crawl's forward stroke direction), which draws the support edge in under
+    the centre of mass; the body limb rests. rho = ``tumble_rho``, static (spin 0), in
+    either profile's pattern form. The robot rolls over the edge of the left and right
+    limbs' tips, the front limb becomes the top limb and the top limb lands behind
+    (docs/tumble.md; the closed loop around it is tetrabot_ros.core.tumble).
+    """
+    rho, half = params.tumble_rho, 0.5 * math.pi
+    patterns: List[Pattern]
+    if params.gait_profile == 'shaped':     # x = rho cos beta, y = rho sin beta
+        patterns = [(1.0, 1.0, b, 0.0, 1.0) for b in (0.0, -half, half)]
+    else:                                   # x = -s rho cos beta, y = rho sin beta
+        patterns = [(1.0, b, 0.0) for b in (math.pi, -half, half)]
+    front, left, right = patterns
+    return ((0.0, None), (rho, front), (rho, left), (rho, right))
+
+
 def targets(command: GaitCommand, params: ModelParams) -> Tuple[Target, Target, Target, Target]:
     """
     Return the target (rho, pattern) of each role (body, front, left, right).
 
     ``pattern`` None means the role rests (rho 0) in whatever pattern it has. The
-    ``shaped`` profile's are :func:`shaped_targets`.
+    ``shaped`` profile's are :func:`shaped_targets`; the tumble's :func:`tumble_targets`
+    (the command's radii do not matter).
     """
+    if command.mode is Mode.TUMBLE:
+        return tumble_targets(params)
     if params.gait_profile == 'shaped':
         return shaped_targets(command, params)
     rest: Target = (0.0, None)

@@ -174,6 +174,11 @@ class ModelParams:
     heading_max_steer: float = _gait_param(
         0.5, '', (0.0, 1.0), _HOLD + 'the largest steer, a fraction of rho')
 
+    # --- tumble (model/gait.py, tumble_targets), either profile -------------------------
+    tumble_rho: float = _gait_param(
+        0.17, 'm', (0.0, 0.5), 'tumble: the bend of the pushing limb (toward the floor) and of '
+        'the two edge limbs (toward it); at most the reach 0.72461 L')
+
     def __post_init__(self) -> None:
         """Check every value; raise ParamError naming the parameter and the fix."""
         if self.pressure_map not in PRESSURE_MAPS:
@@ -210,7 +215,7 @@ class ModelParams:
                                  f'{limits[1]:g}], got {getattr(self, f.name)}')
         from .kinematics import G_MAX
         reach = G_MAX * self.limb_length
-        for name in ('rho_max', 'cog_shift_rho'):
+        for name in ('rho_max', 'cog_shift_rho', 'tumble_rho'):
             if getattr(self, name) > reach:
                 raise ParamError(f"{name} = {getattr(self, name)} m is beyond the limb's reach "
                                  f'{reach:.4f} m (0.72461 * limb_length)')

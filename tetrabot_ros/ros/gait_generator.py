@@ -24,13 +24,20 @@ Publishes:
   orientation       std_msgs/String             JSON, transient local, depth 1
 Services:
   remap_next    std_srvs/Trigger  remap to the next of the 12 orientations
-  self_correct  std_srvs/Trigger  turn in place until the body limb is up
+  self_correct  std_srvs/Trigger  right the robot: tumble onto self_correct_top_limb
+                                  (or the paper's turn, self_correct_method)
+  tumble_front, tumble_left, tumble_right  std_srvs/Trigger  tumble so that the limb in
+                                  that role comes up (the IMU decides when it has)
+  /diagnostics  diagnostic_msgs/DiagnosticArray  how each self-correction or tumble ended
 Parameters: the model's (config/tetrabot.yaml, read-only) and rate_hz, command_timeout,
-  top_limb, front_limb, auto_orientation, imu_*, self_correct_*, cmd_vel_* (see README).
+  top_limb, front_limb, auto_orientation, imu_*, self_correct_*, tumble_timeout,
+  cmd_vel_* (see README). A remap the generator makes itself (after a tumble) sets
+  top_limb and front_limb.
 """
 
 import sys
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -88,6 +95,10 @@ class GaitGeneratorNode(Node):
         self.create_subscription(Imu, Topic.IMU, self._on_imu, qos_profile_sensor_data)
         self.create_service(Trigger, Service.REMAP_NEXT, self._on_remap_next)
         self.create_service(Trigger, Service.SELF_CORRECT, self._on_self_correct)
+        for role, name in Service.TUMBLE.items():
+            self.create_service(Trigger, name, lambda req, res, role=role:
+                                self._on_tumble(role, res))
+        self.diag_pub = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._validate)
         self.add_post_set_parameters_callback(self._post_set)
@@ -192,6 +203,29 @@ class GaitGeneratorNode(Node):
         response.success, response.message = self.core.self_correct(self._now())
         return response
 
+    def _on_tumble(self, role, response):
+        response.success, response.message = self.core.tumble_role(self._now(), role)
+        return response
+
+    def _report(self, t):
+        """Publish how each ended manoeuvre ended; follow a remap the core made itself."""
+        o = self.core.requested
+        if (o.top_limb, o.front_limb) != (self.cfg['top_limb'], self.cfg['front_limb']):
+            self._request(o)
+        sec, nanosec = seconds_stamp(t)
+        for what, result, ok in self.core.outcomes:
+            (self.get_logger().info if ok else self.get_logger().error)(f'{what}: {result}')
+            status = DiagnosticStatus(
+                level=DiagnosticStatus.OK if ok else DiagnosticStatus.ERROR,
+                name=f'{self.get_name()}: {what}', message=result,
+                hardware_id=self.get_fully_qualified_name(),
+                values=[KeyValue(key='top_limb', value=str(o.top_limb)),
+                        KeyValue(key='front_limb', value=str(o.front_limb))])
+            array = DiagnosticArray(status=[status])
+            array.header.stamp.sec, array.header.stamp.nanosec = sec, nanosec
+            self.diag_pub.publish(array)
+        self.core.outcomes.clear()
+
     # --- output -----------------------------------------------------------------------
     def _on_timer(self):
         self._step(self._now())
@@ -223,6 +257,9 @@ class GaitGeneratorNode(Node):
             message.publish(pub)
         if out.orientation is not None:
             self.pub_orientation.publish(String(data=out.orientation))
+        if self.core.outcomes or self.core.requested.top_limb != self.cfg['top_limb'] or \
+                self.core.requested.front_limb != self.cfg['front_limb']:
+            self._report(t)
 
 
 def main(args=None):

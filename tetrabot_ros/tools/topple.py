@@ -92,7 +92,7 @@ class Correction:
     upright_before: float       # twin.upright() when the correction started
     upright_after: float        # at the end of the correction and a settle
     upright_max: float          # the highest upright() during the correction
-    result: str                 # the SelfCorrection's own result ('upright', 'timed out')
+    result: str                 # its own: the turn's ('upright', 'timed out'), the tumble's
     seconds: float              # how long the correction ran [s]
     turn: str                   # the direction it chose
     yaw: float                  # rad the hub turned about world up meanwhile
@@ -101,8 +101,8 @@ class Correction:
 
     @property
     def righted(self):
-        """Return whether limb 1 is up again (within the correction's tolerance)."""
-        return self.result == 'upright'
+        """Return whether limb 1 is up again (the turn's or the tumble's own word)."""
+        return self.result == 'upright' or self.result.startswith('done')
 
     def numbers(self):
         """Return the measured numbers as a JSON-friendly dict."""
@@ -236,24 +236,33 @@ def run_self_correction(twin, config, rho=0.08, crawl_s=20.0, settle_s=8.0, on_t
 
     As the paper's operator does (Sec. VI): no remap (``auto_orientation`` off, limb 1
     stays the body limb), crawl off the ledge, settle, then start the Sec. V-F
-    self-correction (:meth:`Generator.self_correct`: turn in place toward the side
-    away from the topple until limb 1 is up or ``self_correct_timeout``), then settle.
-    ``on_tick(twin, k)`` is called after each tick.
+    self-correction (:meth:`Generator.self_correct`, ``config``'s method: a tumble onto
+    limb 1, or Sec. V-F's turn in place toward the side away from the topple until limb
+    1 is up or ``self_correct_timeout``), then settle. ``on_tick(twin, k)`` is called
+    after each tick.
     """
     driver = _Driver(twin, replace(config, auto_orientation=False), on_tick)
     fell, _, phases = _fall(driver, rho, crawl_s, settle_s)
     before = twin.upright()
     yaw0 = twin.yaw()
     gen = driver.gen
-    started, _ = gen.self_correct(driver.t)
+    _, message = gen.self_correct(driver.t)
+    manoeuvre = gen.manoeuvre
     rest = GaitCommand(Mode.STOP)
     t0 = driver.t
-    correcting = driver.run('self-correction', rest, config.self_correct_timeout + 1.0,
-                            until=lambda twin: not gen.correction.active)
+    limit = config.self_correct_timeout if config.self_correct_method == 'turn' else \
+        config.self_correct_attempts * (config.tumble_timeout + 10.0)
+    correcting = driver.run('self-correction', rest, limit + 1.0,
+                            until=lambda twin: gen.manoeuvre is None)
     seconds = driver.t - t0
     phases.append(correcting)
     phases.append(driver.run('after', rest, settle_s))
-    turn = gen.correction.turn.value if started and gen.correction.turn else 'none'
+    turn = 'none'
+    if manoeuvre is gen.correction and gen.correction.turn:
+        turn = gen.correction.turn.value
+    elif manoeuvre is gen.tumbler:
+        turn = 'tumble'
     yaw = (twin.yaw() - yaw0 + math.pi) % (2.0 * math.pi) - math.pi
-    return Correction(fell, before, twin.upright(), max(correcting.upright), gen.correction.result,
+    return Correction(fell, before, twin.upright(), max(correcting.upright),
+                      message if manoeuvre is None else manoeuvre.result,
                       seconds, turn, yaw, phases, driver.messages)

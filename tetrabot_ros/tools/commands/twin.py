@@ -36,6 +36,10 @@ def add_arguments(p):
     p.add_argument('--topple', choices=('remap', 'self-correct'),
                    help='the topple story on a ledge --scene: crawl off at --rho, then remap '
                         'from the IMU and go forward, or self-correct (README)')
+    p.add_argument('--tumble', choices=('front', 'left', 'right', 'self-correct'),
+                   help='tumble so that the limb in this role comes up (or self-correct onto '
+                        "limb 1), closed on the twin's IMU; with --randomize N: the "
+                        'tumble on N samples of the physics (docs/tumble.md)')
     p.add_argument('--away', action='store_true',
                    help='with --topple remap: set the front limb facing +X, away from the ledge')
     from ...model.params import PRESSURE_MAPS
@@ -120,6 +124,8 @@ def run(args):
     if args.modes and not args.randomize:
         raise ValueError("--modes selects the study's modes: give --randomize N too "
                          '(one run takes --mode)')
+    if args.tumble:
+        return _tumble(args, params, twin_params, scene)
     if args.randomize:
         return _study(args, params)
     if args.topple:
@@ -152,36 +158,86 @@ def run(args):
 def _topple(args, params, twin_params, scene):
     """Run the topple story (``--topple``) through the gait generator's core and report."""
     from ..topple import default_config, run_self_correction, run_topple
-    from ...sim.twin import Twin
-    from ...sim.video import VideoWriter
 
     if scene is None:
         raise ValueError('--topple needs a --scene with a ledge, e.g. config/scenes/ledge.yaml')
     config = default_config()
+
+    def story_of(twin, video):
+        if args.topple == 'remap':
+            return run_topple(twin, config, args.rho,
+                              toward=(1.0, 0.0) if args.away else None, on_tick=video)
+        return run_self_correction(twin, config, args.rho, on_tick=video)
+
+    story = _in_twin(args, params, twin_params, scene, story_of)
+    if not args.json:
+        for message in story.messages:
+            print(f'# {message}')
+    _print_numbers(args, story.numbers())
+    return 0
+
+
+def _in_twin(args, params, twin_params, scene, story_of):
+    """Return ``story_of(twin, video)`` in a new twin (with the ``--video`` writer or None)."""
+    from ...sim.twin import Twin
+    from ...sim.video import VideoWriter
+
     twin = Twin(params, twin_params, scene)
     video = None
     try:
         if args.video:
             video = VideoWriter(twin, args.video, fps=30.0)
-        if args.topple == 'remap':
-            story = run_topple(twin, config, args.rho, toward=(1.0, 0.0) if args.away else None,
-                               on_tick=video)
-        else:
-            story = run_self_correction(twin, config, args.rho, on_tick=video)
+        return story_of(twin, video)
     finally:
         if video is not None:
             video.close()
         twin.close()
-    numbers = story.numbers()
+
+
+def _print_numbers(args, numbers):
+    """Print a story's numbers: one JSON object (``--json``) or a line per number."""
     if args.json:
         print(json.dumps(numbers))
-    else:
-        for message in story.messages:
-            print(f'# {message}')
-        for name, value in numbers.items():
-            print(f'{name:16s} {value:.6g}' if isinstance(value, float) else
-                  f'{name:16s} {value}')
-    return 0
+        return
+    for name, value in numbers.items():
+        print(f'{name:16s} {value:.6g}' if isinstance(value, float) else f'{name:16s} {value}')
+
+
+def _tumble(args, params, twin_params, scene):
+    """Run a tumble (``--tumble``), or its study with ``--randomize``, and report."""
+    from ..tumble import run_tumble, run_tumble_study, study_numbers
+
+    if args.topple or args.sweep or args.modes:
+        raise ValueError('--tumble runs alone: drop --topple, --sweep and --modes')
+    if args.randomize:
+        for flag in ('friction', 'scene', 'video', 'path', 'scheduler'):
+            if getattr(args, flag):
+                raise ValueError(f'--tumble --randomize runs its own twins; drop --{flag}')
+
+        def progress(done, n, i, t):
+            print(f'[{done}/{n}] sample {i}: {t.result} ({t.seconds:.1f} s)',
+                  file=sys.stderr, flush=True)
+
+        print(f'# {args.randomize} samples (seed {args.seed}) x tumble {args.tumble}, '
+              f'{min(args.jobs, args.randomize)} process(es)', file=sys.stderr, flush=True)
+        numbers = study_numbers(run_tumble_study(args.randomize, args.seed, params,
+                                                 args.tumble, min(args.jobs, args.randomize),
+                                                 progress))
+        numbers.update(seed=args.seed, what=args.tumble)
+        if args.json:
+            print(json.dumps(numbers))
+            return 0
+        s = numbers['seconds']
+        print(f'tumble {args.tumble}: {numbers["successes"]}/{numbers["n"]} '
+              f'({100 * numbers["fraction"]:.0f} %), {numbers["within_10_s"]} within 10 s; '
+              f's p10 {s["p10"]:.2f} p50 {s["p50"]:.2f} p90 {s["p90"]:.2f} max {s["max"]:.2f}')
+        for f in numbers['failures']:
+            print(f'# failed: {f["result"]} (limb {f["top_after"]} up); physics {f["physics"]}')
+        return 0
+    tumbled = _in_twin(args, params, twin_params, scene,
+                       lambda twin, video: run_tumble(twin, args.tumble, on_tick=video))
+    _print_numbers(args, tumbled.numbers())
+    return 0 if tumbled.success or not tumbled.started else 1
 
 
 #: The radii of ``--sweep`` [m] and its modes: (mode, summary key, axis scale, axis label).
