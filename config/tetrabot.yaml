@@ -41,4 +41,4 @@
     heading_ferry: 0.0
     heading_ferry_backward: 0.0
     heading_max_steer: 0.5
-    tumble_rho: 0.17             # [m] tumble: the pushing and edge limbs' bend (docs/tumble.md)
+    tumble_rho: 0.17

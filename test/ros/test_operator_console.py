@@ -370,6 +370,7 @@ def test_the_console_drives_the_mock_graph(graph, browsers):
 
 
 def test_a_second_page_views_until_it_takes_control(graph, browsers):
+    from selenium.common.exceptions import TimeoutException
     from selenium.webdriver.common.action_chains import ActionChains
 
     url, probe, _ = graph
@@ -379,8 +380,21 @@ def test_a_second_page_views_until_it_takes_control(graph, browsers):
     second.get(url)
     wait(second, lambda b: 'viewing' in text(b, 'role'))
     pad = second.find_element('id', 'joystick')
-    ActionChains(second).move_to_element(pad).click_and_hold().move_by_offset(0, -80).perform()
-    wait(second, lambda b: js(b, 'tetrabotConsole.stats.sent') >= 10)
+    # the page releases the stick when its window loses focus (a safety rule); with two
+    # browsers open the second's window can lose it just as the drag starts, so drag
+    # again until its stream runs (a browser's window focus, not the console, decides)
+    sent = js(second, 'tetrabotConsole.stats.sent')
+    for _ in range(3):
+        second.switch_to.window(second.current_window_handle)
+        ActionChains(second).move_to_element(pad).click_and_hold().move_by_offset(
+            0, -80).perform()
+        try:
+            wait(second, lambda b: js(b, 'tetrabotConsole.stats.sent') >= sent + 10, 15)
+            break
+        except TimeoutException:
+            ActionChains(second).release().perform()
+    else:
+        raise AssertionError('the second page never streamed its stick')
     assert not probe.until(lambda: probe.mode() == 'forward', 1.0)   # a viewer does not drive
     ActionChains(second).release().perform()
     second.find_element('id', 'take-control').click()
